@@ -1,0 +1,7 @@
+"""python -m hpm_petsc CASE.yaml [options]"""
+import sys
+
+from .cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,100 @@
+"""Command line: python -m hpm_petsc CASE.yaml [case options] [PETSc options].
+
+Every case leaf is a PETSc option named after its YAML path (see -help).  Bad input exits
+with status 2 and one line; a blow-up exits with status 3 and one line; output written before
+the failure is kept.
+"""
+import os
+import pathlib
+import sys
+import time
+
+from .errors import EXIT_BAD_INPUT, EXIT_BLOW_UP, CaseError, SimulationError
+from .petsc_env import init_petsc
+
+USAGE = "usage: python -m hpm_petsc CASE.yaml [-section_key value ...] [PETSc options]"
+
+
+def _options_dict(PETSc):
+    opts = PETSc.Options().getAll()
+    return {k: (v if v is not None else "") for k, v in opts.items()}
+
+
+def _say(comm):
+    def say(msg, err=False):
+        if comm.getRank() == 0:
+            (sys.stderr if err else sys.stdout).write(msg + "\n")
+            (sys.stderr if err else sys.stdout).flush()
+    return say
+
+
+def main(argv=None):
+    argv = list(sys.argv if argv is None else argv)
+    PETSc = init_petsc(argv)
+    comm = PETSc.COMM_WORLD
+    say = _say(comm)
+    args = [a for a in argv[1:]]
+    case_path = args[0] if args and not args[0].startswith("-") else None
+    opts = _options_dict(PETSc)
+    want_help = "help" in opts
+    if case_path is None:
+        say(USAGE, err=not want_help)
+        return 0 if want_help else EXIT_BAD_INPUT
+    try:
+        return _run(case_path, opts, comm, say, want_help)
+    except CaseError as exc:
+        say(f"hpm_petsc: error: {exc}", err=True)
+        return EXIT_BAD_INPUT
+    except SimulationError as exc:
+        say(f"hpm_petsc: {exc}", err=True)
+        return EXIT_BLOW_UP
+
+
+def _run(case_path, opts, comm, say, want_help):
+    from .config.loader import help_lines, load_case
+    opts = {k: v for k, v in opts.items() if k != "help"}
+    case = load_case(case_path, opts)
+    name = pathlib.Path(case_path).stem
+    if want_help:
+        for line in help_lines(case):
+            say(line)
+    outdir = pathlib.Path(case.output.dir or os.path.join("output", name))
+    if not want_help:
+        try:
+            if comm.getRank() == 0:
+                outdir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise CaseError("command line" if "output_dir" in opts else case_path, "output.dir",
+                            f"cannot create output directory {outdir} ({exc.strerror})") from None
+        comm.tompi4py().Barrier()
+    t0 = time.perf_counter()
+    if case.problem == "hydrostatic_column":
+        from .simulation import run_column
+        say(f"hpm_petsc: {name} ({case.problem}, d = {len(case.grid.cells)}, "
+            f"{case.time.steps} steps of {case.time.dt}) on {comm.getSize()} rank(s)")
+        summary = run_column(case, outdir, comm, say=say, help_only=want_help)
+    else:
+        if want_help:
+            return 0
+        summary = _run_adiabatic(case, outdir, comm, t0)
+    if want_help:
+        return 0
+    say(f"hpm_petsc: done in {time.perf_counter() - t0:.2f} s; output in {outdir}/ "
+        f"(summary.json, diagnostics.h5{', particles_final.h5' if 'particles' in summary else ''})")
+    return 0
+
+
+def _run_adiabatic(case, outdir, comm, t0):
+    import json
+
+    from .adiabatic.run import run
+    from .petsc_env import petsc_version
+    mpi = comm.tompi4py()
+    result = run(case, outdir, mpi)
+    summary = dict(case=case.problem, ranks=mpi.size, wall_time_s=time.perf_counter() - t0,
+                   petsc_version=petsc_version())
+    summary.update(result)
+    if mpi.rank == 0:
+        with open(outdir / "summary.json", "w") as fh:
+            json.dump(summary, fh, indent=2)
+    return summary

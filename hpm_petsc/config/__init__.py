@@ -1,0 +1,1 @@
+"""Case files: schema (pydantic), YAML loading, PETSc-option overrides."""

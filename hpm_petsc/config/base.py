@@ -1,0 +1,31 @@
+"""Building blocks shared by every case schema.
+
+All models forbid unknown keys and are strict about types; floats must be finite.
+Every leaf can be overridden from the command line by a PETSc option named after its
+path, sections joined by '_' (``time: {dt: ...}`` → ``-time_dt``).
+"""
+from typing import Annotated, List
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+PositiveInt = Annotated[int, Field(gt=0)]
+NonNegativeInt = Annotated[int, Field(ge=0)]
+
+
+class Section(BaseModel):
+    """A case-file section: unknown keys are errors, types are not coerced from strings."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, validate_default=True)
+
+
+class OutputSection(Section):
+    dir: str = Field("", description="output directory ('' → output/<case name>)")
+    every: PositiveInt = Field(10, description="steps between diagnostics records")
+    progress: bool = Field(True, description="print a progress line on rank 0 on long runs")
+
+
+__all__ = ["Finite", "Positive", "NonNegative", "PositiveInt", "NonNegativeInt", "Section",
+           "OutputSection", "List"]

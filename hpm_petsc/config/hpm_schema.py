@@ -1,0 +1,150 @@
+"""Schema of particle-mesh (HPM) cases: the hydrostatic column of §3.2.4 in d = 1, 2, 3.
+
+Conventions: the last direction is the vertical one (gravity acts along it); node i of
+direction a sits at lower[a] + i·Δ_a, Δ_a = (upper[a] − lower[a]) / cells[a].
+"""
+from typing import List, Literal, Optional
+
+from pydantic import Field, model_validator
+
+from .base import Finite, NonNegative, OutputSection, Positive, PositiveInt, Section
+
+
+class KeyedValueError(ValueError):
+    """A cross-field check that knows which key it is about."""
+
+    def __init__(self, key, message):
+        self.key = key
+        super().__init__(message)
+
+
+class GridSection(Section):
+    lower: List[Finite] = Field([0.25], description="domain lower corner, one value per direction")
+    upper: List[Finite] = Field([3.25], description="domain upper corner")
+    cells: List[PositiveInt] = Field([64], description="grid cells per direction")
+    periodic: List[bool] = Field([False], description="periodic (true) or reflecting walls (false)")
+    order: Literal[1, 2, 3] = Field(3, description="B-spline order of the basis ψ_i (3 = cubic)")
+
+    @property
+    def dim(self):
+        return len(self.cells)
+
+    @property
+    def spacing(self):
+        return [(u - l) / c for l, u, c in zip(self.lower, self.upper, self.cells)]
+
+
+class PhysicsSection(Section):
+    g: NonNegative = Field(1.0, description="gravitational acceleration")
+    cp: Positive = Field(1.0, description="specific heat at constant pressure c_p")
+    R: Positive = Field(1.0, description="gas constant R")
+    kappa: Positive = Field(1.0, description="R/c_v, exponent of Exner's function π = c_p µ^(R/c_v)")
+    p0: Positive = Field(1.0, description="reference pressure p0 (ρ0T0 = p0/R)")
+
+
+class ColumnSection(Section):
+    """§3.2.4: π⁰(z) = pi_offset + 1/z², particles from z_start upward every spacing·Δz."""
+
+    pi_offset: Positive = Field(10.0, description="π⁰_i = pi_offset + 1/z_i²")
+    z_start: Finite = Field(0.5, description="Z_k(0) = z_start + k·spacing·Δz, k = 1, 2, ...")
+    spacing: Positive = Field(0.25, description="vertical particle spacing in units of Δz")
+    z_end: Optional[Finite] = Field(2.5, description="particles only below this height "
+                                                     "(null: up to the top wall)")
+    per_cell: PositiveInt = Field(4, description="particles per cell per horizontal direction")
+    balance_correction: bool = Field(
+        True, description="use π_i(t) + π⁰_i − π_i(0) in the force (exact balance at t = 0)")
+
+
+class PerturbationSection(Section):
+    kind: Literal["none", "velocity", "displacement"] = Field(
+        "none", description="smooth initial perturbation of all massive particles")
+    amplitude: NonNegative = Field(0.0, description="velocity or displacement amplitude")
+    mode: PositiveInt = Field(1, description="vertical half-wavelengths across the column")
+
+
+class ProbeSection(Section):
+    """A massless test particle (m = 0: it feels the field and does not change it)."""
+
+    z: Finite = Field(description="equilibrium height")
+    dz: Finite = Field(0.0, description="initial vertical displacement")
+    x: List[Finite] = Field([], description="horizontal position (d > 1), default mid-domain")
+
+
+class SmoothingSection(Section):
+    alpha: NonNegative = Field(0.0, description="Helmholtz smoothing length α of (3.11); 0 = off")
+    levels: PositiveInt = Field(1, description="multigrid levels of the smoother (cells must "
+                                                "be divisible by 2^(levels-1))")
+    rtol: Positive = Field(1e-10, description="relative tolerance of the smoothing solve")
+
+
+class TimeSection(Section):
+    dt: Positive = Field(0.01, description="time step Δt")
+    steps: PositiveInt = Field(1000, description="number of Störmer–Verlet steps")
+
+
+class ColumnCase(Section):
+    problem: Literal["hydrostatic_column"]
+    grid: GridSection = GridSection()
+    physics: PhysicsSection = PhysicsSection()
+    column: ColumnSection = ColumnSection()
+    perturbation: PerturbationSection = PerturbationSection()
+    probes: List[ProbeSection] = Field([], description="massless test particles")
+    smoothing: SmoothingSection = SmoothingSection()
+    time: TimeSection = TimeSection()
+    output: OutputSection = OutputSection()
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        g = self.grid
+        d = len(g.cells)
+        for key in ("lower", "upper", "periodic"):
+            if len(getattr(g, key)) != d:
+                raise KeyedValueError(f"grid.{key}", f"needs {d} values, one per direction "
+                                      f"(grid.cells has {d})")
+        if d > 3:
+            raise KeyedValueError("grid.cells", "at most 3 directions")
+        for a in range(d):
+            if not g.upper[a] > g.lower[a]:
+                raise KeyedValueError(f"grid.upper.{a}", "must be greater than grid.lower")
+        if g.periodic[-1]:
+            raise KeyedValueError(f"grid.periodic.{d - 1}", "the vertical (last) direction "
+                                  "must have walls (false)")
+        for a in range(d):
+            need = 2 if g.periodic[a] else 1
+            if g.cells[a] < need + 3:
+                raise KeyedValueError(f"grid.cells.{a}", "needs at least 5 cells")
+        if not g.lower[-1] > 0:
+            raise KeyedValueError(f"grid.lower.{d - 1}",
+                                  "must be > 0: π⁰ = pi_offset + 1/z² is singular at z = 0")
+        dz = g.spacing[-1]
+        c = self.column
+        if not (g.lower[-1] <= c.z_start and c.z_start + c.spacing * dz < g.upper[-1]):
+            raise KeyedValueError("column.z_start", f"particles would start outside the grid "
+                                  f"[{g.lower[-1]}, {g.upper[-1]}]")
+        if c.z_end is not None and not c.z_start < c.z_end <= g.upper[-1]:
+            raise KeyedValueError("column.z_end", f"must lie in (column.z_start, grid top] = "
+                                  f"({c.z_start}, {g.upper[-1]}]")
+        if not self.physics.g > 0:
+            raise KeyedValueError("physics.g", "must be > 0: the column's θ comes from "
+                                  "hydrostatic balance θ ∂π⁰/∂z = −g")
+        for n, p in enumerate(self.probes):
+            if not (g.lower[-1] < p.z + p.dz < g.upper[-1] and g.lower[-1] < p.z < g.upper[-1]):
+                raise KeyedValueError(f"probes.{n}.z", f"probe outside the grid "
+                                      f"({g.lower[-1]}, {g.upper[-1]})")
+            if p.x and len(p.x) != d - 1:
+                raise KeyedValueError(f"probes.{n}.x", f"needs {d - 1} values")
+            for a, xa in enumerate(p.x):
+                if not g.lower[a] <= xa < g.upper[a]:
+                    raise KeyedValueError(f"probes.{n}.x.{a}", "probe outside the grid")
+        lv = self.smoothing.levels
+        for a in range(d):
+            if g.cells[a] % (2 ** (lv - 1)) != 0:
+                raise KeyedValueError(f"grid.cells.{a}", f"{g.cells[a]} cells cannot be coarsened "
+                                      f"over smoothing.levels = {lv} multigrid levels (needs a "
+                                      f"multiple of {2 ** (lv - 1)})")
+            if g.cells[a] // (2 ** (lv - 1)) < 2:
+                raise KeyedValueError("smoothing.levels", "too many levels for this grid")
+        if self.perturbation.kind != "none" and self.perturbation.amplitude == 0.0:
+            raise KeyedValueError("perturbation.amplitude", f"must be > 0 for kind "
+                                  f"'{self.perturbation.kind}'")
+        return self

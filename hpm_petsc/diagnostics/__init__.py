@@ -1,0 +1,1 @@
+"""Derived diagnostics (balance, frequencies) computed from model state or time series."""

@@ -1,0 +1,67 @@
+"""Time series of scalar diagnostics, appended to diagnostics.h5 by rank 0 and flushed at every
+record, so a run that stops early (blow-up, kill) keeps everything recorded until then."""
+import h5py
+import numpy as np
+
+
+class DiagnosticsFile:
+    def __init__(self, path, names, comm, attrs=None, probes=0):
+        self.rank = comm.getRank()
+        self.names = tuple(names)
+        self.rows = 0
+        self.probe_rows = 0
+        self.fh = None
+        if self.rank == 0:
+            self.fh = h5py.File(path, "w")
+            for n in self.names:
+                self.fh.create_dataset(n, shape=(0,), maxshape=(None,), dtype="f8",
+                                       chunks=(1024,))
+            if probes:
+                self.fh.create_dataset("probes/time", shape=(0,), maxshape=(None,), dtype="f8",
+                                       chunks=(4096,))
+                self.fh.create_dataset("probes/z", shape=(0, probes), maxshape=(None, probes),
+                                       dtype="f8", chunks=(4096, probes))
+            for k, v in (attrs or {}).items():
+                self.fh.attrs[k] = v
+
+    def append(self, record):
+        if self.fh is None:
+            return
+        for n in self.names:
+            ds = self.fh[n]
+            ds.resize((self.rows + 1,))
+            ds[self.rows] = record[n]
+        self.rows += 1
+        self.fh.flush()
+
+    def append_probes(self, times, z):
+        if self.fh is None or len(times) == 0:
+            return
+        n = len(times)
+        t_ds, z_ds = self.fh["probes/time"], self.fh["probes/z"]
+        t_ds.resize((self.probe_rows + n,))
+        z_ds.resize((self.probe_rows + n, z_ds.shape[1]))
+        t_ds[self.probe_rows:] = times
+        z_ds[self.probe_rows:] = z
+        self.probe_rows += n
+        self.fh.flush()
+
+    def set_attrs(self, **attrs):
+        if self.fh is not None:
+            for k, v in attrs.items():
+                self.fh.attrs[k] = v
+
+    def close(self):
+        if self.fh is not None:
+            self.fh.close()
+            self.fh = None
+
+
+def read_diagnostics(path):
+    with h5py.File(path, "r") as fh:
+        out = {k: np.asarray(fh[k]) for k in fh.keys() if isinstance(fh[k], h5py.Dataset)}
+        if "probes" in fh:
+            out["probes/time"] = np.asarray(fh["probes/time"])
+            out["probes/z"] = np.asarray(fh["probes/z"])
+        out["attrs"] = dict(fh.attrs)
+    return out

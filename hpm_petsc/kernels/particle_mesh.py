@@ -1,0 +1,213 @@
+"""Particle → grid deposit (3.8) and grid → particle gradient gather (3.9), for d = 1, 2, 3.
+
+Conventions shared by all kernels
+---------------------------------
+X        (n, d) particle positions
+lo, inv_h (d,)  domain lower corner and 1/Δ per direction
+nnodes   (d,)   global node count per direction (walls: cells + 1, periodic: cells)
+periodic (d,)   1 where the direction is periodic
+gs, gm   (3,)   ghost-region start (global node index, may be negative when periodic) and
+                size of the ghosted local array per direction, x fastest; unused directions
+                have gs = 0, gm = 1
+Near a wall the spline is folded (even reflection about the wall node), which keeps the
+partition of unity on [lo, hi] and gives γ = Δ/2 at wall nodes.
+
+Each kernel returns −1, or the index of the first particle whose stencil would leave the
+local array (a particle outside the grid or outside this rank's subdomain); in that case
+nothing is written for that particle and the caller raises an error.
+"""
+import numba
+import numpy as np
+
+from .bspline import stencil
+
+
+@numba.njit(inline="always", cache=True)
+def _node_index(first, q, nn, per, gs, gm):
+    g = first + q
+    if per == 0:
+        if g < 0:
+            g = -g
+        elif g > nn - 1:
+            g = 2 * (nn - 1) - g
+    loc = g - gs
+    if loc < 0 or loc >= gm:
+        return -1
+    return loc
+
+
+@numba.njit(cache=True)
+def _particle_stencil(x, d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, loc):
+    """Weights and local node indices of one particle; False if it does not fit the array."""
+    for a in range(3):
+        if a >= d:
+            w[a, 0] = 1.0
+            dw[a, 0] = 0.0
+            loc[a, 0] = 0
+            continue
+        s = (x[a] - lo[a]) * inv_h[a]
+        if not np.isfinite(s):
+            return False
+        first = stencil(s, order, w[a], dw[a])
+        for q in range(order + 1):
+            li = _node_index(first, q, nnodes[a], periodic[a], gs[a], gm[a])
+            if li < 0:
+                return False
+            loc[a, q] = li
+    return True
+
+
+@numba.njit(cache=True)
+def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
+    """out[i] += Σ_k q_k ψ_i(X_k) on the ghosted local array `out` (flat, x fastest)."""
+    n, d = X.shape
+    w = np.zeros((3, 4))
+    dw = np.zeros((3, 4))
+    loc = np.zeros((3, 4), dtype=np.int64)
+    s0 = order + 1
+    s1 = order + 1 if d > 1 else 1
+    s2 = order + 1 if d > 2 else 1
+    nx = gm[0]
+    nxy = gm[0] * gm[1]
+    for k in range(n):
+        if not _particle_stencil(X[k], d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, loc):
+            return k
+        qk = q[k]
+        for c in range(s2):
+            wc = qk * w[2, c]
+            oc = loc[2, c] * nxy
+            for b in range(s1):
+                wb = wc * w[1, b]
+                ob = oc + loc[1, b] * nx
+                for a in range(s0):
+                    out[ob + loc[0, a]] += wb * w[0, a]
+    return -1
+
+
+@numba.njit(cache=True)
+def gather_gradient(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, grad):
+    """grad[k, :] = Σ_i field_i ∇ψ_i(X_k) from the ghosted local array `field`."""
+    n, d = X.shape
+    w = np.zeros((3, 4))
+    dw = np.zeros((3, 4))
+    loc = np.zeros((3, 4), dtype=np.int64)
+    s0 = order + 1
+    s1 = order + 1 if d > 1 else 1
+    s2 = order + 1 if d > 2 else 1
+    nx = gm[0]
+    nxy = gm[0] * gm[1]
+    for k in range(n):
+        if not _particle_stencil(X[k], d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, loc):
+            return k
+        g0 = 0.0
+        g1 = 0.0
+        g2 = 0.0
+        for c in range(s2):
+            oc = loc[2, c] * nxy
+            for b in range(s1):
+                ob = oc + loc[1, b] * nx
+                wbc = w[1, b] * w[2, c]
+                dbc = dw[1, b] * w[2, c]
+                bdc = w[1, b] * dw[2, c]
+                for a in range(s0):
+                    f = field[ob + loc[0, a]]
+                    g0 += f * dw[0, a] * wbc
+                    g1 += f * w[0, a] * dbc
+                    g2 += f * w[0, a] * bdc
+        grad[k, 0] = g0 * inv_h[0]
+        if d > 1:
+            grad[k, 1] = g1 * inv_h[1]
+        if d > 2:
+            grad[k, 2] = g2 * inv_h[2]
+    return -1
+
+
+@numba.njit(cache=True)
+def interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
+    """val[k] = Σ_i field_i ψ_i(X_k)  (the interpolation formula of §3.2.2)."""
+    n, d = X.shape
+    w = np.zeros((3, 4))
+    dw = np.zeros((3, 4))
+    loc = np.zeros((3, 4), dtype=np.int64)
+    s0 = order + 1
+    s1 = order + 1 if d > 1 else 1
+    s2 = order + 1 if d > 2 else 1
+    nx = gm[0]
+    nxy = gm[0] * gm[1]
+    for k in range(n):
+        if not _particle_stencil(X[k], d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, loc):
+            return k
+        v = 0.0
+        for c in range(s2):
+            oc = loc[2, c] * nxy
+            for b in range(s1):
+                ob = oc + loc[1, b] * nx
+                wbc = w[1, b] * w[2, c]
+                for a in range(s0):
+                    v += field[ob + loc[0, a]] * w[0, a] * wbc
+        val[k] = v
+    return -1
+
+
+@numba.njit(cache=True)
+def owner_cells(X, lo, inv_h, cells, periodic, cell):
+    """cell[k, a] = index of the grid cell holding X_k in direction a (wrapped when periodic).
+
+    Returns −1, or the index of the first particle outside the domain (or non-finite)."""
+    n, d = X.shape
+    for k in range(n):
+        for a in range(d):
+            s = (X[k, a] - lo[a]) * inv_h[a]
+            if not np.isfinite(s):
+                return k
+            j = int(np.floor(s))
+            if periodic[a]:
+                j = j % cells[a]
+            else:
+                if s < 0.0 or s > cells[a]:
+                    return k
+                if j == cells[a]:
+                    j = cells[a] - 1
+            cell[k, a] = j
+    return -1
+
+
+@numba.njit(cache=True)
+def drift(X, V, dt, lo, hi, periodic):
+    """X += dt V, then reflect at walls (elastic: x → 2·wall − x, v → −v) or wrap when periodic.
+
+    Returns −1, or the first particle that moved more than one domain length (a blow-up)."""
+    n, d = X.shape
+    for k in range(n):
+        for a in range(d):
+            x = X[k, a] + dt * V[k, a]
+            L = hi[a] - lo[a]
+            if not (abs(x - lo[a]) <= 2.0 * L):
+                return k
+            if periodic[a]:
+                if x < lo[a]:
+                    x += L
+                elif x >= hi[a]:
+                    x -= L
+                if x >= hi[a]:  # x = hi − tiny rounded up
+                    x = lo[a]
+            else:
+                if x < lo[a]:
+                    x = 2.0 * lo[a] - x
+                    V[k, a] = -V[k, a]
+                elif x > hi[a]:
+                    x = 2.0 * hi[a] - x
+                    V[k, a] = -V[k, a]
+                if x < lo[a] or x > hi[a]:
+                    return k
+            X[k, a] = x
+    return -1
+
+
+@numba.njit(cache=True)
+def kick(V, A, h):
+    """V += h A."""
+    n, d = V.shape
+    for k in range(n):
+        for a in range(d):
+            V[k, a] += h * A[k, a]

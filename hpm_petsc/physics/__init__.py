@@ -1,0 +1,1 @@
+"""The equations of the paper, one place each (no parallel plumbing here)."""

@@ -1,0 +1,134 @@
+"""The HPM truncation of Euler's equations (§3.2.2), in d = 1, 2, 3 (vertical = last direction).
+
+    µ_i   = (1/(γ_i ρ0T0)) Σ_k m_k θ_k ψ_i(X_k)                         (3.8)
+    π_i   = c_p µ_i^{R/c_v}
+    dv_k/dt = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k                          (3.9), f = 0
+    E     = ½ Σ_k m_k |v_k|² + g Σ_k m_k k·X_k + Σ_i γ_i e(µ_i) + ρ0T0 Σ_i γ_i c_i µ_i
+
+π*_i = π_i + c_i, where c_i = π⁰_i − π_i(0) is the balance correction of §3.2.4 (zero when the
+case does not ask for it); the last energy term is what makes the corrected force an exact
+gradient, so that E is the modified energy Störmer–Verlet conserves.
+"""
+import numpy as np
+
+from ..kernels.particle_mesh import deposit, gather_gradient, interpolate
+from .exner import Thermo
+
+
+class ParticleOffGrid(Exception):
+    def __init__(self, index, where):
+        self.index = index
+        self.where = where
+
+
+class HPMModel:
+    def __init__(self, grid, particles, physics, timers):
+        self.grid = grid
+        self.particles = particles
+        self.thermo = Thermo(physics.cp, physics.R, physics.kappa, physics.p0)
+        self.g = float(physics.g)
+        self.timers = timers
+        self.mu = grid.global_vec()
+        self.pi = grid.global_vec()
+        self.pi_star = grid.global_vec()
+        self.correction = None  # global Vec c_i, or None
+        self._grad = np.zeros((0, grid.dim))
+
+    # -- (3.8) -------------------------------------------------------------------------------
+    def deposit_density(self):
+        """µ_i from the particles (ghost contributions summed across ranks)."""
+        g = self.grid
+        with self.timers("deposit"):
+            local = g.local
+            local.set(0.0)
+            with self.particles.fields("X", "mass", "theta") as (X, m, th):
+                q = m * th * (1.0 / self.thermo.rho0T0)
+                bad = deposit(X, q, *g.kernel_args(), local.getArray())
+                off = ParticleOffGrid(bad, X[bad].copy()) if bad >= 0 else None
+            g.add_local_to_global(local, self.mu)  # collective: reached on every rank
+            self.mu.pointwiseDivide(self.mu, g.gamma)
+        if off is not None:
+            raise off
+        return self.mu
+
+    def exner(self):
+        with self.timers("exner"):
+            self.grid.owned(self.pi)[...] = self.thermo.exner(self.grid.owned(self.mu))
+        return self.pi
+
+    def set_balance_correction(self, pi0):
+        """c_i = π⁰_i − π_i(0) (§3.2.4); call after the initial deposit_density/exner."""
+        self.correction = self.grid.global_vec()
+        self.correction.waxpy(-1.0, self.pi, pi0)
+
+    # -- (3.9) -------------------------------------------------------------------------------
+    def accelerations(self):
+        """A_k = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k for the local particles (deposit included).
+
+        Every collective is reached on every rank even when a particle is off the grid; the
+        ParticleOffGrid is raised at the end."""
+        off = None
+        try:
+            self.deposit_density()
+        except ParticleOffGrid as exc:
+            off = exc
+        self.exner()
+        g = self.grid
+        with self.timers("gather"):
+            if self.correction is not None:
+                self.pi_star.waxpy(1.0, self.pi, self.correction)
+                src = self.pi_star
+            else:
+                src = self.pi
+            local = g.to_local(src)
+            with self.particles.fields("X", "theta", "A") as (X, th, A):
+                if self._grad.shape[0] != X.shape[0]:
+                    self._grad = np.zeros(X.shape)
+                bad = gather_gradient(X, local.getArray(readonly=True), *g.kernel_args(),
+                                      self._grad)
+                if bad >= 0 and off is None:
+                    off = ParticleOffGrid(bad, X[bad].copy())
+                np.multiply(self._grad, -th[:, None], out=A)
+                A[:, -1] -= self.g
+        if off is not None:
+            raise off
+
+    def frozen_field_gradient(self, field, X):
+        """Σ_i field_i ∇ψ_i(X) for given positions (serial helper for set-up; field global)."""
+        g = self.grid
+        local = g.to_local(field)
+        grad = np.zeros(X.shape)
+        bad = gather_gradient(X, local.getArray(readonly=True), *g.kernel_args(), grad)
+        if bad >= 0:
+            raise ParticleOffGrid(bad, X[bad].copy())
+        return grad
+
+    def interpolate(self, field, X):
+        g = self.grid
+        local = g.to_local(field)
+        val = np.zeros(X.shape[0])
+        bad = interpolate(X, local.getArray(readonly=True), *g.kernel_args(), val)
+        if bad >= 0:
+            raise ParticleOffGrid(bad, X[bad].copy())
+        return val
+
+    # -- energy ------------------------------------------------------------------------------
+    def energies(self):
+        """(kinetic, potential, internal) energies, summed over ranks.  Uses the current µ."""
+        comm = self.grid.comm.tompi4py()
+        with self.particles.fields("X", "V", "mass") as (X, V, m):
+            kin = 0.5 * float(np.dot(m, np.einsum("kd,kd->k", V, V)))
+            pot = self.g * float(np.dot(m, X[:, -1]))
+        g = self.grid
+        mu = g.owned(self.mu)
+        dens = self.thermo.internal_energy_density(mu)
+        if self.correction is not None:
+            dens = dens + self.thermo.rho0T0 * g.owned(self.correction) * mu
+        internal = float(np.sum(g.owned(g.gamma) * dens))
+        kin, pot, internal = comm.allreduce(np.array([kin, pot, internal]))
+        return float(kin), float(pot), float(internal)
+
+    def destroy(self):
+        for v in (self.mu, self.pi, self.pi_star, self.correction):
+            if v is not None:
+                v.destroy()

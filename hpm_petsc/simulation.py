@@ -1,0 +1,224 @@
+"""Orchestration of an HPM run: set up grid, particles and model from a case, step, record.
+
+Physics lives in physics/, kernels in kernels/, PETSc plumbing in grid.py and swarm.py; this
+module only wires them together and owns the time loop and the output files.
+"""
+import json
+import time
+
+import numpy as np
+from mpi4py import MPI
+
+from .errors import SimulationError
+from .grid import Grid
+from .io.diagnostics import DiagnosticsFile
+from .io.state import write_particles
+from .petsc_env import petsc_version
+from .physics import column as col
+from .physics.hpm import HPMModel
+from .profiling import Timers, stage
+from .swarm import Particles
+from .timestepping import StormerVerlet, max_speed
+
+SERIES = ("time", "step", "kinetic", "potential", "internal", "total", "max_speed",
+          "particles", "mass")
+
+
+class ColumnRun:
+    """The hydrostatic column (§3.2.4) in the case's own dimension."""
+
+    def __init__(self, case, comm, timers=None):
+        self.case = case
+        self.comm = comm
+        self.mpi = comm.tompi4py()
+        self.timers = timers or Timers()
+        g = case.grid
+        self.grid = Grid(comm, g.lower, g.upper, g.cells, g.periodic, g.order)
+        self.particles = Particles(self.grid)
+        self.model = HPMModel(self.grid, self.particles, case.physics, self.timers)
+        self._build()
+        self.stepper = StormerVerlet(self.model, case.time.dt, self.timers)
+
+    # -- initial state -----------------------------------------------------------------------
+    def _build(self):
+        case, grid, model = self.case, self.grid, self.model
+        X, volume = col.lattice(case, grid)
+        self.n_massive = X.shape[0]
+        self.z_range = (float(X[:, -1].min()), float(X[:, -1].max()))
+        P, dz = col.probe_positions(case, grid)
+        self.n_probes = P.shape[0]
+        pi0 = col.pi0_field(case, grid)
+        self.pi0 = pi0
+        # every rank generated the same global arrays; keep the particles this rank owns
+        mine = self.particles.owners(X) == self.particles.rank
+        Xm = X[mine]
+        theta = col.balanced_theta(model, pi0, Xm, case.physics.g)
+        mass = col.masses(case, model, Xm, theta, volume)
+        gid = np.nonzero(mine)[0].astype(float)
+        self.particles.add(Xm, np.zeros_like(Xm), mass, theta, gid)
+        if self.n_probes:
+            theta_p = col.balanced_theta(model, pi0, P, case.physics.g)  # at equilibrium
+            Pd = P.copy()
+            Pd[:, -1] += dz
+            pm = self.particles.owners(Pd) == self.particles.rank
+            self.particles.add(Pd[pm], np.zeros_like(Pd[pm]), np.zeros(pm.sum()), theta_p[pm],
+                               self.n_massive + np.nonzero(pm)[0].astype(float))
+            self.probe_equilibrium = P[:, -1].copy()
+            self.probe_theta = theta_p
+        # balanced reference state: π_i(0) of the unperturbed particles → correction
+        model.deposit_density()
+        model.exner()
+        if case.column.balance_correction:
+            model.set_balance_correction(pi0)
+        self.reference_energy = sum(model.energies())
+        self._perturb()
+
+    def _perturb(self):
+        p = self.case.perturbation
+        if p.kind == "none":
+            return
+        lo, hi = self.z_range
+        with self.particles.fields("X", "V", "gid") as (X, V, gid):
+            massive = gid < self.n_massive
+            field = col.perturbation(self.case, X[massive, -1], lo, hi)
+            if p.kind == "velocity":
+                V[massive, -1] += field
+            else:
+                X[massive, -1] += field
+        self.particles.migrate()
+
+    # -- diagnostics -------------------------------------------------------------------------
+    def record(self, step, t):
+        with self.timers("diagnostics"):
+            kin, pot, internal = self.model.energies()
+            with self.particles.fields("mass") as m:
+                mass_local = float(np.sum(m))
+            mass = self.mpi.allreduce(mass_local)
+            return dict(time=t, step=step, kinetic=kin, potential=pot, internal=internal,
+                        total=kin + pot + internal, max_speed=max_speed(self.particles, self.comm),
+                        particles=self.particles.global_size, mass=mass)
+
+    def probe_heights(self):
+        """Heights of the probes ordered by probe index (collective)."""
+        z = np.zeros(self.n_probes)
+        with self.particles.fields("X", "gid") as (X, gid):
+            sel = gid >= self.n_massive
+            idx = (gid[sel] - self.n_massive).astype(int)
+            z[idx] = X[sel, -1]
+        return self.mpi.allreduce(z) if self.mpi.size > 1 else z
+
+    def destroy(self):
+        self.model.destroy()
+        self.pi0.destroy()
+        self.particles.destroy()
+        self.grid.destroy()
+
+
+def energy_scale(run, e0):
+    """Scale of energy_rel_error_max: the perturbation's energy E(0) − E_balanced when the case
+    is perturbed, else |E(0)| (a resting column)."""
+    scale = abs(e0 - run.reference_energy)
+    if run.case.perturbation.kind == "none" or scale == 0.0:
+        scale = abs(e0)
+    return scale
+
+
+def run_column(case, outdir, comm, say=print, help_only=False):
+    """Run a hydrostatic-column case; write outputs in outdir; return the summary dict."""
+    timers = Timers()
+    mpi = comm.tompi4py()
+    t_start = time.perf_counter()
+    with stage("setup"):
+        run = ColumnRun(case, comm, timers)
+        run.stepper.start()
+    if help_only:
+        run.destroy()
+        return None
+    dt, steps, every = case.time.dt, case.time.steps, case.output.every
+    diag = DiagnosticsFile(outdir / "diagnostics.h5", SERIES, comm, probes=run.n_probes,
+                           attrs=dict(case=case.problem, dt=dt, steps=steps))
+    summary = dict(case=case.problem, ranks=mpi.size, steps=0, particles=run.particles.global_size,
+                   massive_particles=run.n_massive, probes=run.n_probes, dim=run.grid.dim,
+                   dt=dt, petsc_version=petsc_version(), status="running")
+    first = run.record(0, 0.0)
+    diag.append(first)
+    e0, kmax = first["total"], first["kinetic"]
+    scale = energy_scale(run, e0)
+    err_max = 0.0
+    probe_t, probe_z = [0.0], [run.probe_heights()] if run.n_probes else []
+    last = first
+    t = 0.0
+    n = 0
+    progress_every = max(steps // 10, 1)
+    t_loop = time.perf_counter()
+    try:
+        with stage("timestepping"):
+            for n in range(steps):
+                run.stepper.step(n, t)
+                t = (n + 1) * dt
+                if run.n_probes:
+                    probe_t.append(t)
+                    probe_z.append(run.probe_heights())
+                if (n + 1) % every == 0 or n + 1 == steps:
+                    last = run.record(n + 1, t)
+                    if not np.isfinite(last["total"]):
+                        raise SimulationError(n + 1, t, "non-finite energy",
+                                              "time step too large (acoustic CFL)")
+                    diag.append(last)
+                    if run.n_probes:
+                        diag.append_probes(probe_t[1:], np.array(probe_z[1:]))
+                        probe_t, probe_z = [t], [probe_z[-1]]
+                    err_max = max(err_max, abs(last["total"] - e0))
+                    kmax = max(kmax, last["kinetic"])
+                if case.output.progress and (n + 1) % progress_every == 0 and \
+                        time.perf_counter() - t_start > 5.0:
+                    say(f"  step {n + 1}/{steps}  t = {t:.4g}  E_kin = {last['kinetic']:.4e}  "
+                        f"{time.perf_counter() - t_start:.1f} s")
+        summary["status"] = "ok"
+        failure = None
+    except SimulationError as exc:
+        summary["status"] = "blow-up"
+        summary["error"] = str(exc)
+        failure = exc
+    loop_time = time.perf_counter() - t_loop
+    steps_done = n + 1 if failure is None else failure.step - 1
+    with stage("output"), timers("output"):
+        diag.set_attrs(status=summary["status"], steps_done=steps_done)
+        diag.close()
+        if failure is None:
+            write_particles(str(outdir / "particles_final.h5"), run.particles, t, steps_done)
+    summary.update(
+        steps=steps_done, wall_time_s=time.perf_counter() - t_start,
+        time_per_step_s=loop_time / max(steps_done, 1), stage_times_s=timers.report(),
+        max_speed_final=last["max_speed"], kinetic_energy_final=last["kinetic"],
+        kinetic_energy_max=kmax, energy_initial=e0, energy_balanced=run.reference_energy,
+        energy_scale=scale, energy_rel_error_max=err_max / scale if scale else 0.0,
+        particles_final=last["particles"], mass_initial=first["mass"], mass_final=last["mass"],
+        migrated_particles=run.stepper.migrated)
+    if run.n_probes:
+        summary["probes"] = probe_summary(run, outdir)
+    if mpi.rank == 0:
+        with open(outdir / "summary.json", "w") as fh:
+            json.dump(summary, fh, indent=2)
+    run.destroy()
+    if failure is not None:
+        raise failure
+    return summary
+
+
+def probe_summary(run, outdir):
+    """Measured oscillation frequency of each probe next to the frozen-field prediction."""
+    from .diagnostics import buoyancy
+    out = []
+    if run.mpi.rank == 0:
+        from .io.diagnostics import read_diagnostics
+        data = read_diagnostics(outdir / "diagnostics.h5")
+        tp, zp = data["probes/time"], data["probes/z"]
+    for i in range(run.n_probes):
+        z0 = float(run.probe_equilibrium[i])
+        pred = buoyancy.frozen_field_frequency(run, z0, float(run.probe_theta[i]))
+        meas = buoyancy.measured_frequency(tp, zp[:, i] - z0) if run.mpi.rank == 0 else None
+        meas = run.mpi.bcast(meas)
+        out.append(dict(z0=z0, omega_measured=meas, omega_frozen_field=pred,
+                        omega_analytic=float(np.sqrt(3.0 * run.case.physics.g / z0))))
+    return out

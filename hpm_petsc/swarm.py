@@ -1,0 +1,117 @@
+"""The Lagrangian particles {X_k, v_k, m_k, θ_k}: a BASIC DMSwarm distributed like the DMDA.
+
+PETSc ≤ 3.20 loses particles when a PIC swarm migrates on a periodic DMDA, so the owner rank
+of every particle is computed here from the DMDA ownership ranges, written to DMSwarm_rank,
+and the swarm migrated with DMSwarmMigrate(remove_sent_points=True).
+
+Field arrays are only ever used inside `with particles.fields(...)`: getField/restoreField
+are paired, and no numpy view outlives a restore or a migration.
+"""
+from contextlib import contextmanager
+
+import numpy as np
+from petsc4py import PETSc
+
+from .kernels.particle_mesh import owner_cells
+
+VECTOR_FIELDS = ("X", "V", "A")   # position, velocity, acceleration (d components)
+SCALAR_FIELDS = ("mass", "theta")
+ID_FIELD = "gid"                  # global particle id, stored as a real (exact below 2^53)
+
+
+class OutsideGrid(Exception):
+    def __init__(self, index):
+        self.index = index
+
+
+class Particles:
+    def __init__(self, grid):
+        self.grid = grid
+        self.dim = grid.dim
+        sw = PETSc.DMSwarm().create(comm=grid.comm)
+        sw.setDimension(self.dim)
+        sw.setType(PETSc.DMSwarm.Type.BASIC)
+        sw.initializeFieldRegister()
+        for name in VECTOR_FIELDS:
+            sw.registerField(name, self.dim)
+        for name in SCALAR_FIELDS + (ID_FIELD,):
+            sw.registerField(name, 1)
+        sw.finalizeFieldRegister()
+        sw.setLocalSizes(0, 16)
+        self.swarm = sw
+        self.rank = grid.comm.getRank()
+        self._cell = np.zeros((0, self.dim), dtype=np.int64)
+
+    # -- field access --------------------------------------------------------------------
+    def _bs(self, name):
+        return self.dim if name in VECTOR_FIELDS else 1
+
+    @contextmanager
+    def fields(self, *names):
+        """Views of the named fields: vector fields as (n, d), scalars as (n,)."""
+        arrays = []
+        try:
+            for name in names:
+                arr = self.swarm.getField(name)
+                arrays.append(arr.reshape(-1, self.dim) if self._bs(name) > 1 or name in
+                              VECTOR_FIELDS else arr.reshape(-1))
+            yield arrays if len(arrays) > 1 else arrays[0]
+        finally:
+            for name in names[:len(arrays)]:
+                self.swarm.restoreField(name)
+
+    @property
+    def local_size(self):
+        return self.swarm.getLocalSize()
+
+    @property
+    def global_size(self):
+        return self.swarm.getSize()
+
+    # -- creation ------------------------------------------------------------------------
+    def add(self, X, V, mass, theta, gid):
+        """Append particles (arrays for the particles this rank keeps; all must be owned)."""
+        n = X.shape[0]
+        n0 = self.local_size
+        self.swarm.setLocalSizes(n0 + n, 16)
+        with self.fields("X", "V", "A", "mass", "theta", ID_FIELD) as (x, v, a, m, th, ids):
+            x[n0:] = X.reshape(n, self.dim)
+            v[n0:] = V.reshape(n, self.dim)
+            a[n0:] = 0.0
+            m[n0:] = mass
+            th[n0:] = theta
+            ids[n0:] = gid
+
+    def owners(self, X):
+        """Owner ranks of positions X (n, d); raises OutsideGrid for a particle off the grid."""
+        g = self.grid
+        if self._cell.shape[0] != X.shape[0]:
+            self._cell = np.zeros((X.shape[0], self.dim), dtype=np.int64)
+        bad = owner_cells(X, g.lower, g.inv_h, g.cells, g.periodic, self._cell)
+        if bad >= 0:
+            raise OutsideGrid(bad)
+        return g.owner_rank(self._cell)
+
+    def migrate(self, force=False):
+        """Send every particle to the rank that owns its cell.  Returns the number moved.
+
+        Collective; every rank takes the same path (the decision uses an allreduce)."""
+        comm = self.grid.comm
+        if comm.getSize() == 1:
+            return 0
+        with self.fields("X") as X:
+            dest = self.owners(X)
+        leaving = int(np.count_nonzero(dest != self.rank))
+        total = comm.tompi4py().allreduce(leaving) if not force else 1
+        if total == 0:
+            return 0
+        r = self.swarm.getField("DMSwarm_rank")
+        try:
+            r[:] = dest
+        finally:
+            self.swarm.restoreField("DMSwarm_rank")
+        self.swarm.migrate(remove_sent_points=True)
+        return total
+
+    def destroy(self):
+        self.swarm.destroy()

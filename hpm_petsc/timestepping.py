@@ -1,0 +1,78 @@
+"""Störmer–Verlet (kick–drift–kick) for (3.9)–(3.10): one force evaluation per step.
+
+    v^{n+1/2} = v^n + ½Δt a(X^n)
+    X^{n+1}   = X^n + Δt v^{n+1/2}          (elastic reflection at walls, wrap when periodic)
+    v^{n+1}   = v^{n+1/2} + ½Δt a(X^{n+1})
+
+Symplectic and time-reversible, so the modified energy of physics/hpm.py is conserved to
+O(Δt²) with no drift.  Failures (a particle leaving the grid, a non-finite state) are agreed
+on by all ranks with one allreduce per step and raised as SimulationError everywhere.
+"""
+import numpy as np
+from mpi4py import MPI
+
+from .errors import SimulationError
+from .kernels.particle_mesh import drift, kick
+from .physics.hpm import ParticleOffGrid
+from .swarm import OutsideGrid
+
+CFL_CAUSE = ("time step too large for the fastest (acoustic) mode — reduce -time_dt, raise "
+             "-smoothing_alpha, or lower the column top")
+
+
+class StormerVerlet:
+    def __init__(self, model, dt, timers):
+        self.model = model
+        self.particles = model.particles
+        self.grid = model.grid
+        self.dt = float(dt)
+        self.timers = timers
+        self.comm = self.grid.comm.tompi4py()
+        self.migrated = 0  # particles sent to another rank, summed over the run
+
+    def start(self):
+        """Accelerations at t = 0 (the one force evaluation the first step reuses)."""
+        self._checked(self.model.accelerations, 0, 0.0)
+
+    def step(self, n, t):
+        """Advance from step n (time t) to n + 1."""
+        g = self.grid
+        half = 0.5 * self.dt
+        bad = None
+        with self.timers("push"):
+            with self.particles.fields("X", "V", "A") as (X, V, A):
+                kick(V, A, half)
+                k = drift(X, V, self.dt, g.lower, g.upper, g.periodic)
+                if k >= 0:
+                    bad = f"particle moved off the grid in the drift (position {X[k]}, " \
+                          f"velocity {V[k]})"
+        self._agree(bad, n + 1, t + self.dt)
+        with self.timers("migrate"):
+            self.migrated += self.particles.migrate()
+        self._checked(self.model.accelerations, n + 1, t + self.dt)
+        with self.timers("push"):
+            with self.particles.fields("V", "A") as (V, A):
+                kick(V, A, half)
+
+    def _checked(self, fn, n, t):
+        bad = None
+        try:
+            fn()
+        except (ParticleOffGrid, OutsideGrid) as exc:
+            bad = f"particle {getattr(exc, 'where', '')} outside this rank's grid"
+        self._agree(bad, n, t)
+
+    def _agree(self, bad, n, t):
+        """Collective: if any rank saw a failure, every rank raises the same SimulationError."""
+        flag = self.comm.allreduce(0 if bad is None else 1, op=MPI.SUM)
+        if flag:
+            msgs = [m for m in self.comm.allgather(bad) if m]
+            raise SimulationError(n, t, msgs[0], CFL_CAUSE)
+
+
+def max_speed(particles, comm):
+    """max |v_k| over the massive particles (massless probes excluded), all ranks."""
+    with particles.fields("V", "mass") as (V, m):
+        speed2 = np.einsum("kd,kd->k", V, V)[m > 0]
+        local = float(np.sqrt(np.max(speed2))) if speed2.shape[0] else 0.0
+    return comm.tompi4py().allreduce(local, op=MPI.MAX)
