@@ -64,7 +64,9 @@ def _run(case_path, opts, comm, say, want_help):
             if comm.getRank() == 0:
                 outdir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise CaseError("command line" if "output_dir" in opts else case_path, "output.dir",
+            from_cli = "output_dir" in opts
+            raise CaseError("command line" if from_cli else case_path,
+                            "-output_dir" if from_cli else "output.dir",
                             f"cannot create output directory {outdir} ({exc.strerror})") from None
         comm.tompi4py().Barrier()
     t0 = time.perf_counter()
@@ -79,8 +81,8 @@ def _run(case_path, opts, comm, say, want_help):
         summary = _run_adiabatic(case, outdir, comm, t0)
     if want_help:
         return 0
-    say(f"hpm_petsc: done in {time.perf_counter() - t0:.2f} s; output in {outdir}/ "
-        f"(summary.json, diagnostics.h5{', particles_final.h5' if 'particles' in summary else ''})")
+    files = ", ".join(sorted(p.name for p in outdir.iterdir())) if outdir.is_dir() else ""
+    say(f"hpm_petsc: done in {time.perf_counter() - t0:.2f} s; output in {outdir}/ ({files})")
     return 0
 
 

@@ -57,7 +57,11 @@ class ColumnRun:
         gid = np.nonzero(mine)[0].astype(float)
         self.particles.add(Xm, np.zeros_like(Xm), mass, theta, gid)
         if self.n_probes:
-            theta_p = col.balanced_theta(model, pi0, P, case.physics.g)  # at equilibrium
+            # θ from balance at the equilibrium height, computed by the rank owning it
+            eq_mine = self.particles.owners(P) == self.particles.rank
+            theta_p = np.zeros(self.n_probes)
+            theta_p[eq_mine] = col.balanced_theta(model, pi0, P[eq_mine], case.physics.g)
+            theta_p = self.mpi.allreduce(theta_p)
             Pd = P.copy()
             Pd[:, -1] += dz
             pm = self.particles.owners(Pd) == self.particles.rank
@@ -166,8 +170,8 @@ def run_column(case, outdir, comm, say=print, help_only=False):
                                               "time step too large (acoustic CFL)")
                     diag.append(last)
                     if run.n_probes:
-                        diag.append_probes(probe_t[1:], np.array(probe_z[1:]))
-                        probe_t, probe_z = [t], [probe_z[-1]]
+                        diag.append_probes(probe_t, np.array(probe_z))
+                        probe_t, probe_z = [], []
                     err_max = max(err_max, abs(last["total"] - e0))
                     kmax = max(kmax, last["kinetic"])
                 if case.output.progress and (n + 1) % progress_every == 0 and \

@@ -44,8 +44,8 @@ class StormerVerlet:
                 kick(V, A, half)
                 k = drift(X, V, self.dt, g.lower, g.upper, g.periodic)
                 if k >= 0:
-                    bad = f"particle moved off the grid in the drift (position {X[k]}, " \
-                          f"velocity {V[k]})"
+                    bad = (f"a particle at {np.array2string(X[k], precision=4)} with velocity "
+                           f"{np.array2string(V[k], precision=4)} left the grid in one step")
         self._agree(bad, n + 1, t + self.dt)
         with self.timers("migrate"):
             self.migrated += self.particles.migrate()

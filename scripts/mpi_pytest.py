@@ -13,4 +13,4 @@ from mpi4py import MPI  # noqa: E402
 
 code = MPI.COMM_WORLD.allreduce(code, op=MPI.MAX)
 sys.stdout.flush()
-os._exit(code)
+sys.exit(code)

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .problems import NDIAG, NDOF, diagnostics, force
+from .problems import NDIAG, NDOF, NPAR, diagnostics, force
 
 SPLITTING = ("verlet", "yoshida4", "yoshida6")
 METHODS = ("verlet", "yoshida4", "yoshida6", "rk4", "gbs")
@@ -188,11 +188,12 @@ def run_rk4(prob, par, q0, p0, t0, h, nsteps, compensated, stride, rec):
 
 
 @njit(cache=True)
-def run_gbs(prob, par, q0, p0, t0, t1, h0, ncol, adaptive, rtol, atol, max_steps, stride, rec):
+def run_gbs(prob, par, q0, p0, t0, t1, h0, ncol, adaptive, rtol, atol, hmax, max_steps, stride, rec):
     """Gragg–Bulirsch–Stoer with sequence n_j = 2 (j+1), j < ncol; order 2*ncol.
 
     adaptive=False: fixed steps of size h0 (h0 must divide t1 - t0 into an integer
     number of steps; the last step is clipped to end exactly at t1).
+    hmax > 0 caps the adaptive step (diagnostics are sampled at accepted steps only).
     """
     n = q0.size
     m = 2 * n
@@ -219,6 +220,8 @@ def run_gbs(prob, par, q0, p0, t0, t1, h0, ncol, adaptive, rtol, atol, max_steps
     expo = 1.0 / (2.0 * ncol - 1.0)
     while (t1 - t) > 1e-14 * (abs(t1) + abs(span)) and nacc + nrej < max_steps:
         last = False
+        if adaptive and hmax > 0 and H > hmax:
+            H = hmax
         if t + H >= t1 or (not adaptive and t + 1.5 * H > t1):
             H = t1 - t
             last = True
@@ -251,6 +254,9 @@ def run_gbs(prob, par, q0, p0, t0, t1, h0, ncol, adaptive, rtol, atol, max_steps
             e = (zn - tab[K, K - 1, i]) / sc
             err += e * e
         err = math.sqrt(err / m)
+        if not math.isfinite(err):
+            nrej = -1          # flag: non-finite solution (blow-up)
+            break
         if (not adaptive) or err <= 1.0:
             for i in range(m):
                 z[i] = tab[K, K, i]
@@ -296,19 +302,25 @@ class Result:
 
 def integrate(prob, par, q0, p0, t0, t1, method="yoshida6", nsteps=None, h=None,
               rtol=1e-12, atol=1e-14, columns=8, adaptive=True, compensated=True,
-              nrec=0, max_steps=10_000_000):
+              nrec=0, max_steps=10_000_000, hmax=None):
     """Integrate problem `prob` from t0 to t1 and return a :class:`Result`.
 
     Fixed-step methods need `nsteps` (or `h`, rounded up to an integer number of steps).
-    `nrec` > 0 records about `nrec` samples of the diagnostics, equally spaced in steps.
+    `nrec` > 0 records about `nrec` samples of the diagnostics, equally spaced in steps
+    (for adaptive gbs: the first `nrec` accepted steps).  `hmax` caps the gbs step, so
+    max-over-time diagnostics (sampled at accepted steps) resolve the fast oscillation.
     """
     if method not in METHODS:
         raise ValueError(f"unknown integrator {method!r}; choose from {METHODS}")
     q0 = np.ascontiguousarray(q0, dtype=np.float64)
     p0 = np.ascontiguousarray(p0, dtype=np.float64)
     par = np.ascontiguousarray(par, dtype=np.float64)
+    if prob not in NDOF:
+        raise ValueError(f"unknown problem code {prob!r}")
     if q0.size != NDOF[prob] or p0.size != NDOF[prob]:
         raise ValueError("initial data has the wrong size for this problem")
+    if par.size < NPAR[prob]:
+        raise ValueError("parameter vector too short for this problem")
     span = float(t1) - float(t0)
     if not span > 0:
         raise ValueError("need t1 > t0")
@@ -334,9 +346,12 @@ def integrate(prob, par, q0, p0, t0, t1, method="yoshida6", nsteps=None, h=None,
         if columns < 2:
             raise ValueError("gbs needs at least 2 columns")
         out = run_gbs(prob, par, q0, p0, float(t0), float(t1), float(h), int(columns),
-                      bool(adaptive), float(rtol), float(atol), int(max_steps), stride, rec)
+                      bool(adaptive), float(rtol), float(atol),
+                      float(hmax) if hmax else 0.0, int(max_steps), stride, rec)
     wall = _time.perf_counter() - tic
     q, p, d0, d1, dmax, irec, info = out
+    if method == "gbs" and info[1] < 0:
+        raise FloatingPointError("gbs: non-finite solution")
     if method == "gbs" and info[0] + info[1] >= max_steps:
         raise RuntimeError("gbs: maximum number of steps exceeded")
     return Result(method, q, p, d0, d1, dmax, rec[:irec] if nrec > 0 else rec[:0],

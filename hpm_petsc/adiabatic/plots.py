@@ -108,8 +108,9 @@ def plot_work_precision(rows, path):
             rr = [r for r in rows if r["eps"] == eps and r["method"] == m]
             if not rr:
                 continue
+            rr = [r for r in rr if r["err"] > 0]      # exact agreement with the reference: not plottable
             w = np.array([r["wall"] for r in rr])
-            e = np.array([max(r["err"], 1e-18) for r in rr])
+            e = np.array([r["err"] for r in rr])
             ax.loglog(w, e, marker=marks.get(m, "o"), ms=4, label=m)
         ref = [r for r in rows if r["eps"] == eps][0]["ref_dJ"]
         ax.axhline(0.1 * abs(ref), color="k", ls=":", lw=0.8, label=r"$|\Delta J|/10$")

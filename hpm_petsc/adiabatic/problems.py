@@ -37,6 +37,7 @@ NDIAG = 4
 PROBLEM_CODES = {"varying_oscillator": VARYING_OSCILLATOR, "slow_fast": SLOW_FAST,
                  "two_oscillators": TWO_OSCILLATORS}
 NDOF = {VARYING_OSCILLATOR: 1, SLOW_FAST: 3, TWO_OSCILLATORS: 2}
+NPAR = {VARYING_OSCILLATOR: 4, SLOW_FAST: 7, TWO_OSCILLATORS: 1}   # minimum len(par)
 DIAG_NAMES = {VARYING_OSCILLATOR: ("J", "H", "y", "unused"),
               SLOW_FAST: ("J", "E_red", "x_minus_xred", "E"),
               TWO_OSCILLATORS: ("E", "J", "J1", "J2")}

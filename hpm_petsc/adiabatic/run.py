@@ -7,7 +7,6 @@ ranks.  Rank 0 writes results.h5, sweep.csv and the PNGs into `outdir`; every ra
 returns the same summary dict.
 """
 import csv
-import math
 import pathlib
 import time
 
@@ -66,6 +65,16 @@ def _finish(comm):
         comm.Barrier()
 
 
+def _max_over_ranks(comm, x):
+    """Rank-local timings differ; report the max so every rank returns the same dict."""
+    return float(x) if comm is None else float(comm.allreduce(float(x), op=_mpi_max()))
+
+
+def _mpi_max():
+    from mpi4py import MPI
+    return MPI.MAX
+
+
 def _fl(x):
     return [float(v) for v in np.asarray(x).ravel()]
 
@@ -93,7 +102,7 @@ def _run_two_oscillators(case, outdir, comm):
               dt=tm.dt, rtol=it.rtol, atol=it.atol, columns=it.columns)
     tic = time.perf_counter()
     rows = _split_map(comm, eps, lambda e: sweeps.two_oscillators_run(e, **kw)[0])
-    sweep_wall = time.perf_counter() - tic
+    sweep_wall = _max_over_ranks(comm, time.perf_counter() - tic)
     sw = _stack(rows)
     absdj = np.abs(sw["dJ"])
     summary = {"problem": "two_oscillators", "integrator": it.name,
@@ -165,7 +174,7 @@ def _run_varying_oscillator(case, outdir, comm):
         if len(vl.eps_list) >= 2:
             for col in ("ref", "sv_dt_eps", "sv_dt_eps2"):
                 summary[f"verlet_slope_{col}"] = fits.loglog_slope(table["eps"], table[col])[0]
-    summary["sweep_wall_s"] = float(time.perf_counter() - tic)
+    summary["sweep_wall_s"] = _max_over_ranks(comm, time.perf_counter() - tic)
     if _rank(comm) == 0:
         keys = ["eps", "j0", "max_rel_dj", "err_max_rel_dj", "rel_dj_end", "nsteps"]
         _write_csv(outdir / "sweep.csv", sw, keys)
@@ -201,10 +210,11 @@ def _run_slow_fast(case, outdir, comm):
     tic = time.perf_counter()
     rows = _split_map(comm, eps, lambda e: {k: v[0] for k, v in sweeps.slow_fast_sweep(
         [e], rtol=it.rtol, atol=it.atol, columns=it.columns, **kw).items()})
+    sweep_wall = _max_over_ranks(comm, time.perf_counter() - tic)
     sw = _stack(rows)
     summary = {"problem": "slow_fast", "integrator": it.name, "eps_count": len(eps),
                "eps_min": float(min(eps)), "eps_max": float(max(eps)),
-               "sweep_wall_s": float(time.perf_counter() - tic),
+               "sweep_wall_s": sweep_wall,
                "eps": _fl(sw["eps"]), "max_dist": _fl(sw["max_dist"]),
                "max_dEred": _fl(sw["max_dered"]), "max_dJ": _fl(sw["max_dj"]),
                "max_dE": _fl(sw["max_de"])}

@@ -4,7 +4,6 @@ Every field has a default, so ``problem: two_oscillators`` alone is a valid case
 Leaf paths joined with "_" are unique (``-time_dt``, ``-integrator_name``,
 ``-physics_eps_min``, ...) for the PETSc-option overrides of the CLI.
 """
-import math
 from typing import Annotated, List, Literal, Optional
 
 import numpy as np
@@ -52,8 +51,8 @@ class _EpsSweep(_Strict):
 class Integrator(_Strict):
     """``name`` selects the method; rtol/atol/columns only matter for the adaptive gbs."""
     name: IntegratorName = "yoshida6"
-    rtol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = 1e-13
-    atol: Positive = 1e-15
+    rtol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = 1e-14
+    atol: Positive = 1e-16
     columns: Annotated[int, Field(ge=2, le=12)] = 8
 
 

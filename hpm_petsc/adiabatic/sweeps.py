@@ -14,6 +14,8 @@ import numpy as np
 from . import problems as P
 from .integrators import integrate
 
+GBS_SAMPLES_PER_PERIOD = 32
+
 
 def eps_grid(eps_min, eps_max, count, spacing="linear"):
     if count == 1:
@@ -27,13 +29,13 @@ def eps_grid(eps_min, eps_max, count, spacing="linear"):
     raise ValueError(f"unknown spacing {spacing!r}")
 
 
-def _pair(prob, par, q0, p0, t0, t1, method, nsteps, rtol, atol, columns, nrec=0):
+def _pair(prob, par, q0, p0, t0, t1, method, nsteps, rtol, atol, columns, nrec=0, hmax=None):
     """(fine, coarse) results used for the value and its error estimate."""
     if method == "gbs":
         fine = integrate(prob, par, q0, p0, t0, t1, "gbs", rtol=rtol, atol=atol,
-                         columns=columns, nrec=nrec)
+                         columns=columns, nrec=nrec, hmax=hmax)
         coarse = integrate(prob, par, q0, p0, t0, t1, "gbs", rtol=10 * rtol, atol=10 * atol,
-                           columns=columns)
+                           columns=columns, hmax=hmax)
     else:
         fine = integrate(prob, par, q0, p0, t0, t1, method, nsteps=2 * nsteps, nrec=nrec)
         coarse = integrate(prob, par, q0, p0, t0, t1, method, nsteps=nsteps)
@@ -71,7 +73,10 @@ def varying_oscillator_sweep(eps_values, omega="sin", a=0.5, b=1.0, t0=0.0, t1=1
         q0 = np.array([y0])
         p0 = np.array([v0])
         n = steps_for(eps, wmax, t0, t1, steps_per_period, dt)
-        fine, coarse = _pair(P.VARYING_OSCILLATOR, par, q0, p0, t0, t1, method, n, rtol, atol, columns)
+        # gbs: at most GBS_SAMPLES_PER_PERIOD accepted steps per fast period for the max over t
+        hmax = 2.0 * math.pi * eps / wmax / GBS_SAMPLES_PER_PERIOD
+        fine, coarse = _pair(P.VARYING_OSCILLATOR, par, q0, p0, t0, t1, method, n, rtol, atol,
+                             columns, hmax=hmax)
         j0 = fine.d0[0]
         rows["eps"].append(float(eps))
         rows["j0"].append(float(j0))
@@ -145,7 +150,9 @@ def slow_fast_sweep(eps_values, k="quadratic", k_a=1.0, v_k=1.0, v_q=0.0, v_g=0.
         par = P.sf_params(eps, k, k_a, v_k, v_q, v_g, j0)
         q0, p0 = P.sf_initial(x0, v0, j0, k, k_a, eps, phase)
         n = steps_for(eps, wmax, t0, t1, steps_per_period, dt)
-        fine, coarse = _pair(P.SLOW_FAST, par, q0, p0, t0, t1, method, n, rtol, atol, columns)
+        hmax = 2.0 * math.pi * eps / wmax / GBS_SAMPLES_PER_PERIOD
+        fine, coarse = _pair(P.SLOW_FAST, par, q0, p0, t0, t1, method, n, rtol, atol, columns,
+                             hmax=hmax)
         rows["eps"].append(float(eps))
         rows["max_dist"].append(float(fine.dmax[2]))
         rows["err_max_dist"].append(float(abs(fine.dmax[2] - coarse.dmax[2])))

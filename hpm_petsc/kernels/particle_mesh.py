@@ -48,6 +48,8 @@ def _particle_stencil(x, d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, l
         s = (x[a] - lo[a]) * inv_h[a]
         if not np.isfinite(s):
             return False
+        if periodic[a] == 0 and (s < 0.0 or s > nnodes[a] - 1):
+            return False  # outside the walls: folding would hide it
         first = stencil(s, order, w[a], dw[a])
         for q in range(order + 1):
             li = _node_index(first, q, nnodes[a], periodic[a], gs[a], gm[a])

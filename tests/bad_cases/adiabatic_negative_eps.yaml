@@ -1,0 +1,2 @@
+problem: two_oscillators
+physics: {eps_min: -0.1}

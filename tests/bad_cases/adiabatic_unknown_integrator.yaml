@@ -1,0 +1,2 @@
+problem: two_oscillators
+integrator: {name: euler}

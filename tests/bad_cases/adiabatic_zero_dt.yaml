@@ -1,0 +1,2 @@
+problem: varying_oscillator
+time: {dt: 0.0}

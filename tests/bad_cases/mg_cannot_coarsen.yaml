@@ -1,0 +1,3 @@
+problem: hydrostatic_column
+grid: {cells: [60]}
+smoothing: {levels: 4}

@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+output: {every: 0}

@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+column: {z_start: 5.0}

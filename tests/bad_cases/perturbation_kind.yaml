@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+perturbation: {kind: wobble, amplitude: 0.1}

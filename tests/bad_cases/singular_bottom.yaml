@@ -1,0 +1,3 @@
+problem: hydrostatic_column
+grid: {lower: [0.0], upper: [3.25], cells: [64], periodic: [false]}
+column: {z_start: 0.5}

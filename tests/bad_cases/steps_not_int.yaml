@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+time: {steps: 10.5}

@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+time: {dt: 0.01, stepz: 100}

@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+grid: {upper: [0.1]}

@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+time: {dt: fast}
