@@ -15,9 +15,37 @@ from .petsc_env import init_petsc
 USAGE = "usage: python -m hpm_petsc CASE.yaml [-section_key value ...] [PETSc options]"
 
 
-def _options_dict(PETSc):
-    opts = PETSc.Options().getAll()
-    return {k: (v if v is not None else "") for k, v in opts.items()}
+def _argv_options(argv):
+    """{name: value} from -name value pairs of argv, values verbatim (PETSc re-tokenises values
+    at spaces, so YAML lists like "[{z: 1.0}]" are taken from argv itself)."""
+    out = {}
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if len(tok) > 1 and tok[0] == "-" and not _is_number(tok):
+            nxt = argv[i + 1] if i + 1 < len(argv) else None
+            if nxt is not None and (not nxt.startswith("-") or _is_number(nxt)):
+                out[tok[1:]] = nxt
+                i += 2
+                continue
+            out[tok[1:]] = ""
+        i += 1
+    return out
+
+
+def _is_number(tok):
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
+
+
+def _options_dict(PETSc, argv):
+    """All options: PETSc's database (also PETSC_OPTIONS, -options_file), argv verbatim on top."""
+    opts = {k: (v if v is not None else "") for k, v in PETSc.Options().getAll().items()}
+    opts.update(_argv_options(argv[1:]))
+    return opts
 
 
 def _say(comm):
@@ -35,7 +63,7 @@ def main(argv=None):
     say = _say(comm)
     args = [a for a in argv[1:]]
     case_path = args[0] if args and not args[0].startswith("-") else None
-    opts = _options_dict(PETSc)
+    opts = _options_dict(PETSc, argv)
     want_help = "help" in opts
     if case_path is None:
         say(USAGE, err=not want_help)

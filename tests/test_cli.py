@@ -94,10 +94,11 @@ def test_blow_up_is_reported_with_step_and_output_kept(tmp_path):
 def test_overrides_reach_the_run_and_help_lists_options(tmp_path):
     out = tmp_path / "o"
     res = run_cli(CASES / "hydrostatic_column.yaml", "-time_dt", "0.005", "-time_steps", "7",
-                  "-output_dir", out, "-log_view")
+                  "-output_dir", out, "-log_view", "-probes", "[{z: 1.5, dz: 1.0e-4}]")
     assert res.returncode == 0, res.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["dt"] == 0.005 and s["steps"] == 7
+    assert s["probes"][0]["z0"] == 1.5  # a YAML list with spaces survives the command line
     for key in ("case", "ranks", "steps", "particles", "wall_time_s", "time_per_step_s",
                 "stage_times_s", "max_speed_final", "kinetic_energy_final", "kinetic_energy_max",
                 "energy_rel_error_max", "petsc_version"):
