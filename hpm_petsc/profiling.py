@@ -8,7 +8,8 @@ from contextlib import contextmanager
 
 from petsc4py import PETSc
 
-EVENTS = ("deposit", "smooth", "exner", "gather", "push", "migrate", "diagnostics", "output")
+EVENTS = ("deposit", "smooth", "exner", "gather", "push", "heat", "migrate", "diagnostics",
+          "output")
 
 
 class Timers:

@@ -10,15 +10,18 @@ import numpy as np
 from mpi4py import MPI
 
 from .errors import SimulationError
+from .explicit_rk import needs_fields
 from .grid import Grid
 from .io.diagnostics import DiagnosticsFile
 from .io.state import write_particles
 from .petsc_env import petsc_version
 from .physics import column as col
+from .physics.heating import ConveyorBelt
 from .physics.hpm import HPMModel
 from .profiling import Timers, stage
 from .swarm import Particles
-from .timestepping import StormerVerlet, max_speed
+from .io.fields import FieldWriter
+from .timestepping import make_stepper, max_speed
 
 SERIES = ("time", "step", "kinetic", "potential", "internal", "total", "max_speed",
           "particles", "mass")
@@ -34,48 +37,66 @@ class ColumnRun:
         self.timers = timers or Timers()
         g = case.grid
         self.grid = Grid(comm, g.lower, g.upper, g.cells, g.periodic, g.order)
-        self.particles = Particles(self.grid)
-        self.model = HPMModel(self.grid, self.particles, case.physics, self.timers)
+        self.particles = Particles(self.grid, needs_fields(case.integrator.name))
+        self.model = HPMModel(self.grid, self.particles, case.physics, self.timers,
+                              smoothing=case.smoothing)
         self._build()
-        self.stepper = StormerVerlet(self.model, case.time.dt, self.timers)
+        self.heating = ConveyorBelt(case.heating, self.grid) if case.heating.Q0 != 0.0 else None
+        self.stepper = make_stepper(case.integrator.name, self.model, case.time.dt, self.timers,
+                                    self.heating)
 
     # -- initial state -----------------------------------------------------------------------
     def _build(self):
+        """Balanced initial state of §3.2.4.  The deposit weights m_k θ_k = ρ0T0 µ⁰(Z_k) V_k do
+        not depend on θ, so: deposit → π(0) → correction c → π* = A(π(0) + c), and only then
+        θ_k = −g/∂_Z π*(Z_k) and m_k = ρ0T0 µ⁰ V_k/θ_k — balance against the very field the
+        force will use (with smoothing, π* = Aπ⁰ rather than π⁰)."""
         case, grid, model = self.case, self.grid, self.model
+        g = case.physics.g
         X, volume = col.lattice(case, grid)
         self.n_massive = X.shape[0]
         self.z_range = (float(X[:, -1].min()), float(X[:, -1].max()))
-        P, dz = col.probe_positions(case, grid)
-        self.n_probes = P.shape[0]
         pi0 = col.pi0_field(case, grid)
         self.pi0 = pi0
         # every rank generated the same global arrays; keep the particles this rank owns
         mine = self.particles.owners(X) == self.particles.rank
         Xm = X[mine]
-        theta = col.balanced_theta(model, pi0, Xm, case.physics.g)
-        mass = col.masses(case, model, Xm, theta, volume)
+        q = col.deposit_weights(case, model, Xm, volume)          # m_k θ_k
         gid = np.nonzero(mine)[0].astype(float)
-        self.particles.add(Xm, np.zeros_like(Xm), mass, theta, gid)
-        if self.n_probes:
-            # θ from balance at the equilibrium height, computed by the rank owning it
-            eq_mine = self.particles.owners(P) == self.particles.rank
-            theta_p = np.zeros(self.n_probes)
-            theta_p[eq_mine] = col.balanced_theta(model, pi0, P[eq_mine], case.physics.g)
-            theta_p = self.mpi.allreduce(theta_p)
-            Pd = P.copy()
-            Pd[:, -1] += dz
-            pm = self.particles.owners(Pd) == self.particles.rank
-            self.particles.add(Pd[pm], np.zeros_like(Pd[pm]), np.zeros(pm.sum()), theta_p[pm],
-                               self.n_massive + np.nonzero(pm)[0].astype(float))
-            self.probe_equilibrium = P[:, -1].copy()
-            self.probe_theta = theta_p
-        # balanced reference state: π_i(0) of the unperturbed particles → correction
+        self.particles.add(Xm, np.zeros_like(Xm), q, np.ones(len(q)), gid)
         model.deposit_density()
         model.exner()
+        field = pi0
         if case.column.balance_correction:
             model.set_balance_correction(pi0)
+            field = model.effective_exner()
+        elif model.smoother is not None:
+            field = model.effective_exner()
+        with self.particles.fields("X", "mass", "theta") as (Xl, m, th):
+            th[:] = col.balanced_theta(model, field, Xl, g)
+            m[:] = q / th
+        self._add_probes(field)
         self.reference_energy = sum(model.energies())
         self._perturb()
+
+    def _add_probes(self, field):
+        """Massless test particles, θ from balance at the equilibrium height (computed by the
+        rank that owns it), started displaced by dz."""
+        P, dz = col.probe_positions(self.case, self.grid)
+        self.n_probes = P.shape[0]
+        if not self.n_probes:
+            return
+        eq_mine = self.particles.owners(P) == self.particles.rank
+        theta_p = np.zeros(self.n_probes)
+        theta_p[eq_mine] = col.balanced_theta(self.model, field, P[eq_mine], self.case.physics.g)
+        theta_p = self.mpi.allreduce(theta_p)
+        Pd = P.copy()
+        Pd[:, -1] += dz
+        pm = self.particles.owners(Pd) == self.particles.rank
+        self.particles.add(Pd[pm], np.zeros_like(Pd[pm]), np.zeros(pm.sum()), theta_p[pm],
+                           self.n_massive + np.nonzero(pm)[0].astype(float))
+        self.probe_equilibrium = P[:, -1].copy()
+        self.probe_theta = theta_p
 
     def _perturb(self):
         p = self.case.perturbation
@@ -144,6 +165,12 @@ def run_column(case, outdir, comm, say=print, help_only=False):
     summary = dict(case=case.problem, ranks=mpi.size, steps=0, particles=run.particles.global_size,
                    massive_particles=run.n_massive, probes=run.n_probes, dim=run.grid.dim,
                    dt=dt, petsc_version=petsc_version(), status="running")
+    fields = None
+    if case.output.field_times:
+        fields = FieldWriter(outdir / "fields.h5", run.grid, run.particles,
+                             case.output.field_times, dt)
+        fields.snapshot_theta0()
+        fields.maybe_write(0.0)
     first = run.record(0, 0.0)
     diag.append(first)
     e0, kmax = first["total"], first["kinetic"]
@@ -160,6 +187,9 @@ def run_column(case, outdir, comm, say=print, help_only=False):
             for n in range(steps):
                 run.stepper.step(n, t)
                 t = (n + 1) * dt
+                if fields is not None:
+                    with timers("output"):
+                        fields.maybe_write(t)
                 if run.n_probes:
                     probe_t.append(t)
                     probe_z.append(run.probe_heights())
@@ -189,6 +219,8 @@ def run_column(case, outdir, comm, say=print, help_only=False):
     with stage("output"), timers("output"):
         diag.set_attrs(status=summary["status"], steps_done=steps_done)
         diag.close()
+        if fields is not None:
+            fields.close()
         if failure is None:
             write_particles(str(outdir / "particles_final.h5"), run.particles, t, steps_done)
     summary.update(
@@ -201,9 +233,17 @@ def run_column(case, outdir, comm, say=print, help_only=False):
         migrated_particles=run.stepper.migrated)
     if run.n_probes:
         summary["probes"] = probe_summary(run, outdir)
+    if run.model.smoother is not None:
+        summary["smoother_iterations_last"] = run.model.smoother.last_iterations
     if mpi.rank == 0:
         with open(outdir / "summary.json", "w") as fh:
             json.dump(summary, fh, indent=2)
+        if case.output.plots:
+            from .plot import make_plots
+            try:
+                make_plots(outdir)
+            except Exception as exc:  # figures are a convenience: never lose the run for them
+                say(f"hpm_petsc: warning: plotting failed ({exc.__class__.__name__}: {exc})")
     run.destroy()
     if failure is not None:
         raise failure

@@ -19,7 +19,7 @@ import numpy as np
 from petsc4py import PETSc
 
 # default options (without prefix) for levels > 1: CG + Galerkin geometric MG, V-cycle,
-# Chebyshev(2)/Jacobi smoothers, LU (redundant in parallel) coarse solve
+# one Chebyshev/Jacobi smoothing step down and up, LU (redundant in parallel) coarse solve
 MG_DEFAULTS = {
     "ksp_type": "cg",
     "pc_type": "mg",
@@ -27,7 +27,7 @@ MG_DEFAULTS = {
     "pc_mg_type": "multiplicative",
     "pc_mg_cycle_type": "v",
     "mg_levels_ksp_type": "chebyshev",
-    "mg_levels_ksp_max_it": "2",
+    "mg_levels_ksp_max_it": "1",
     "mg_levels_pc_type": "jacobi",
     "mg_levels_esteig_ksp_type": "cg",
     "mg_coarse_ksp_type": "preonly",
@@ -54,6 +54,13 @@ class HelmholtzSmoother:
             if c % (2 ** (levels - 1)):
                 raise ValueError(f"cells = {tuple(grid.cells)} not divisible by 2^(levels-1) = "
                                  f"{2 ** (levels - 1)}")
+        # DMDA coarsening needs at least one node per process row on every level: with many
+        # ranks on a small grid use as many levels as coarsen (self.levels is what is used)
+        procs = grid.da.getProcSizes()
+        while levels > 1 and any(
+                (n // 2 ** (levels - 1) if p else (n - 1) // 2 ** (levels - 1) + 1) < 2 * q
+                for n, p, q in zip(grid.nnodes, grid.periodic, procs)):
+            levels -= 1
         self.grid, self.alpha, self.levels, self.prefix = grid, alpha, levels, prefix
         self._iterations = 0
 
@@ -72,21 +79,28 @@ class HelmholtzSmoother:
         self.mat = self._assemble()
         self._rhs = grid.global_vec()
 
-        ksp = PETSc.KSP().create(comm=grid.comm)
-        ksp.setOptionsPrefix(prefix)
-        ksp.setDM(da)
-        ksp.setDMActive(False)
-        ksp.setOperators(self.mat)
-        ksp.setTolerances(rtol=float(rtol), atol=1e-50, max_it=1000)
-        ksp.setInitialGuessNonzero(True)
         defaults = dict(MG_DEFAULTS if levels > 1 else ONE_LEVEL_DEFAULTS)
         if levels > 1:
             defaults["pc_mg_levels"] = str(levels)
         if grid.comm.getSize() == 1 and levels == 1:
             defaults = {"ksp_type": "cg", "pc_type": "icc"}
+        opts = PETSc.Options()
+        pc_type = opts.getString(prefix + "pc_type", defaults["pc_type"])
+        if pc_type != defaults["pc_type"]:  # user's own preconditioner: none of our PC defaults
+            defaults = {"ksp_type": defaults["ksp_type"]}
+
+        ksp = PETSc.KSP().create(comm=grid.comm)
+        ksp.setOptionsPrefix(prefix)
+        if pc_type == "mg":
+            # geometric MG: interpolation from the DMDA hierarchy, our own operator
+            # (attaching the DM otherwise breaks e.g. PCGAMG: "KSP cannot provide a vector")
+            ksp.setDM(da)
+            ksp.setDMActive(False)
+        ksp.setOperators(self.mat)
+        ksp.setTolerances(rtol=float(rtol), atol=1e-50, max_it=1000)
+        ksp.setInitialGuessNonzero(True)
         # insert defaults only where the user said nothing; remove them again after setUp
         # (the level smoothers read their options during PCSetUp_MG)
-        opts = PETSc.Options()
         inserted = []
         for key, val in defaults.items():
             name = prefix + key

@@ -25,14 +25,15 @@ class OutsideGrid(Exception):
 
 
 class Particles:
-    def __init__(self, grid):
+    def __init__(self, grid, extra_vector_fields=()):
         self.grid = grid
         self.dim = grid.dim
+        self.vector_fields = VECTOR_FIELDS + tuple(extra_vector_fields)
         sw = PETSc.DMSwarm().create(comm=grid.comm)
         sw.setDimension(self.dim)
         sw.setType(PETSc.DMSwarm.Type.BASIC)
         sw.initializeFieldRegister()
-        for name in VECTOR_FIELDS:
+        for name in self.vector_fields:
             sw.registerField(name, self.dim)
         for name in SCALAR_FIELDS + (ID_FIELD,):
             sw.registerField(name, 1)
@@ -44,7 +45,7 @@ class Particles:
 
     # -- field access --------------------------------------------------------------------
     def _bs(self, name):
-        return self.dim if name in VECTOR_FIELDS else 1
+        return self.dim if name in self.vector_fields else 1
 
     @contextmanager
     def fields(self, *names):
@@ -53,8 +54,8 @@ class Particles:
         try:
             for name in names:
                 arr = self.swarm.getField(name)
-                arrays.append(arr.reshape(-1, self.dim) if self._bs(name) > 1 or name in
-                              VECTOR_FIELDS else arr.reshape(-1))
+                arrays.append(arr.reshape(-1, self.dim) if name in self.vector_fields
+                              else arr.reshape(-1))
             yield arrays if len(arrays) > 1 else arrays[0]
         finally:
             for name in names[:len(arrays)]:

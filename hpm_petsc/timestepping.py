@@ -21,7 +21,13 @@ CFL_CAUSE = ("time step too large for the fastest (acoustic) mode — reduce -ti
 
 
 class StormerVerlet:
-    def __init__(self, model, dt, timers):
+    """Kick–drift–kick; with heating, Strang splitting H(Δt/2) ∘ SV(Δt) ∘ H(Δt/2) where H is the
+    θ update of (3.7) at fixed positions — the force is re-evaluated after each heating
+    substep that changed θ (only in cases with heating, only while it is active)."""
+
+    def __init__(self, model, dt, timers, heating=None):
+        self.heating = heating
+        self._stale = False  # θ changed since the last force evaluation
         self.model = model
         self.particles = model.particles
         self.grid = model.grid
@@ -34,8 +40,28 @@ class StormerVerlet:
         """Accelerations at t = 0 (the one force evaluation the first step reuses)."""
         self._checked(self.model.accelerations, 0, 0.0)
 
+    def heat(self, h, t):
+        """θ_k += h Q(X_k, t)/π*(X_k)  (3.7), π* from the last force evaluation."""
+        with self.timers("heat"):
+            pi_p = self.model.exner_at_particles()  # collective
+            with self.particles.fields("X", "theta") as (X, th):
+                th += h * self.heating.rate(X, t) / pi_p
+        self._stale = True
+
     def step(self, n, t):
         """Advance from step n (time t) to n + 1."""
+        heating = self.heating is not None and (self.heating.active(t) or
+                                                self.heating.active(t + self.dt))
+        if heating:
+            self.heat(0.5 * self.dt, t)
+        if self._stale:
+            self._checked(self.model.accelerations, n, t)
+            self._stale = False
+        self._verlet(n, t)
+        if heating:
+            self.heat(0.5 * self.dt, t + self.dt)
+
+    def _verlet(self, n, t):
         g = self.grid
         half = 0.5 * self.dt
         bad = None
@@ -76,3 +102,11 @@ def max_speed(particles, comm):
         speed2 = np.einsum("kd,kd->k", V, V)[m > 0]
         local = float(np.sqrt(np.max(speed2))) if speed2.shape[0] else 0.0
     return comm.tompi4py().allreduce(local, op=MPI.MAX)
+
+
+def make_stepper(name, model, dt, timers, heating=None):
+    """The integrator named in the case (integrator.name)."""
+    if name == "verlet":
+        return StormerVerlet(model, dt, timers, heating)
+    from .explicit_rk import ExplicitRK
+    return ExplicitRK(name, model, dt, timers)

@@ -25,6 +25,9 @@ class OutputSection(Section):
     dir: str = Field("", description="output directory ('' → output/<case name>)")
     every: PositiveInt = Field(10, description="steps between diagnostics records")
     progress: bool = Field(True, description="print a progress line on rank 0 on long runs")
+    field_times: List[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field(
+        [], description="times at which grid fields (velocity, θ′) go to fields.h5")
+    plots: bool = Field(True, description="write PNG figures at the end of the run")
 
 
 __all__ = ["Finite", "Positive", "NonNegative", "PositiveInt", "NonNegativeInt", "Section",

@@ -46,6 +46,8 @@ class ColumnSection(Section):
     """§3.2.4: π⁰(z) = pi_offset + 1/z², particles from z_start upward every spacing·Δz."""
 
     pi_offset: Positive = Field(10.0, description="π⁰_i = pi_offset + 1/z_i²")
+    z_min: Positive = Field(0.25, description="π⁰ uses max(z, z_min): finite at nodes below "
+                                              "the particles")
     z_start: Finite = Field(0.5, description="Z_k(0) = z_start + k·spacing·Δz, k = 1, 2, ...")
     spacing: Positive = Field(0.25, description="vertical particle spacing in units of Δz")
     z_end: Optional[Finite] = Field(2.5, description="particles only below this height "
@@ -77,6 +79,26 @@ class SmoothingSection(Section):
     rtol: Positive = Field(1e-10, description="relative tolerance of the smoothing solve")
 
 
+class HeatingSection(Section):
+    """Diabatic heating (3.7), the conveyor belt of §3.2.4:
+    Q = Q0 · s(t) · [G(x − heat_centre) − G(x − cool_centre)], G a Gaussian of width sigma."""
+
+    Q0: Finite = Field(0.0, description="heating amplitude; 0 = no heating (no substep)")
+    sigma: Positive = Field(0.5, description="width σ of the Gaussians")
+    heat_centre: List[Finite] = Field([4.71238898038469, 3.141592653589793],
+                                      description="centre of the heating (x, z)")
+    cool_centre: List[Finite] = Field([1.5707963267948966, 3.141592653589793],
+                                      description="centre of the cooling (x, z)")
+    period: Positive = Field(30.0, description="activation period T")
+    profile: Literal["sin2", "bump"] = Field(
+        "sin2", description="s(t): sin²(πt/T) on [0, T] or a C∞ bump; zero after T")
+
+
+class IntegratorSection(Section):
+    name: Literal["verlet", "heun", "rk4"] = Field(
+        "verlet", description="Störmer–Verlet (symplectic) or explicit non-symplectic Heun / RK4")
+
+
 class TimeSection(Section):
     dt: Positive = Field(0.01, description="time step Δt")
     steps: PositiveInt = Field(1000, description="number of Störmer–Verlet steps")
@@ -90,6 +112,8 @@ class ColumnCase(Section):
     perturbation: PerturbationSection = PerturbationSection()
     probes: List[ProbeSection] = Field([], description="massless test particles")
     smoothing: SmoothingSection = SmoothingSection()
+    heating: HeatingSection = HeatingSection()
+    integrator: IntegratorSection = IntegratorSection()
     time: TimeSection = TimeSection()
     output: OutputSection = OutputSection()
 
@@ -113,11 +137,13 @@ class ColumnCase(Section):
             need = 2 if g.periodic[a] else 1
             if g.cells[a] < need + 3:
                 raise KeyedValueError(f"grid.cells.{a}", "needs at least 5 cells")
-        if not g.lower[-1] > 0:
-            raise KeyedValueError(f"grid.lower.{d - 1}",
-                                  "must be > 0: π⁰ = pi_offset + 1/z² is singular at z = 0")
+        if g.lower[-1] < 0:
+            raise KeyedValueError(f"grid.lower.{d - 1}", "must be ≥ 0 (π⁰ = a + 1/z²)")
         dz = g.spacing[-1]
         c = self.column
+        if c.z_min > c.z_start:
+            raise KeyedValueError("column.z_min", "must not exceed column.z_start: the clamp "
+                                  "would change π⁰ where the particles are")
         if not (g.lower[-1] <= c.z_start and c.z_start + c.spacing * dz < g.upper[-1]):
             raise KeyedValueError("column.z_start", f"particles would start outside the grid "
                                   f"[{g.lower[-1]}, {g.upper[-1]}]")
@@ -144,6 +170,13 @@ class ColumnCase(Section):
                                       f"multiple of {2 ** (lv - 1)})")
             if g.cells[a] // (2 ** (lv - 1)) < 2:
                 raise KeyedValueError("smoothing.levels", "too many levels for this grid")
+        h = self.heating
+        if h.Q0 != 0.0:
+            for key in ("heat_centre", "cool_centre"):
+                if len(getattr(h, key)) != d:
+                    raise KeyedValueError(f"heating.{key}", f"needs {d} values (x, ..., z)")
+        if self.integrator.name != "verlet" and h.Q0 != 0.0:
+            raise KeyedValueError("integrator.name", "heating is implemented for 'verlet' only")
         if self.perturbation.kind != "none" and self.perturbation.amplitude == 0.0:
             raise KeyedValueError("perturbation.amplitude", f"must be > 0 for kind "
                                   f"'{self.perturbation.kind}'")

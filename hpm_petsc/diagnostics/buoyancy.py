@@ -10,7 +10,7 @@ from ..physics.column import pi0_profile
 
 
 def frozen_field_frequency(run, z0, theta):
-    """ω from θ Σ_i π⁰_i ∂²ψ_i(z0) with the vertical spline of the run's grid."""
+    """ω from θ Σ_i π⁰_i ∂²ψ_i(z0) with the vertical spline of the run's grid (α = 0)."""
     g = run.grid
     a = g.dim - 1
     s = (z0 - g.lower[a]) * g.inv_h[a]
@@ -22,7 +22,8 @@ def frozen_field_frequency(run, z0, theta):
         j = first + q
         j = -j if j < 0 else (2 * last - j if j > last else j)
         zj = g.lower[a] + j * g.h[a]
-        total += pi0_profile(zj, run.case.column.pi_offset) * d2w[q] * g.inv_h[a] ** 2
+        total += pi0_profile(zj, run.case.column.pi_offset, run.case.column.z_min) * d2w[q] \
+            * g.inv_h[a] ** 2
     w2 = theta * total
     return float(np.sqrt(w2)) if w2 > 0 else float("nan")
 

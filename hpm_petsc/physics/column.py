@@ -1,6 +1,7 @@
 """The hydrostatic column of §3.2.4, in d = 1, 2, 3 (homogeneous in the horizontal).
 
-    grid values   π⁰_i = a + 1/z_i²                       (a = column.pi_offset, paper: 10)
+    grid values   π⁰_i = a + 1/z_i²                       (a = column.pi_offset, paper: 10;
+                  z_i below column.z_min use z_min: a grid down to z = 0 stays finite)
     particles     Z_k(0) = z_start + k·s·Δz, k = 1, 2, … below z_end (paper: z_start = 1/2, s = 1/4)
     θ_k           from hydrostatic balance θ_k ∂_Z π⁰(Z_k) = −g,  π⁰(z) = Σ_i ψ_i(z) π⁰_i
     m_k           = ρ0T0 µ⁰(Z_k) V_k / θ_k,  µ⁰ = (π⁰/c_p)^{R/c_v … inverse}, V_k the particle
@@ -12,7 +13,9 @@ the discrete system exactly at t = 0.  Horizontally the particles sit on a latti
 import numpy as np
 
 
-def pi0_profile(z, pi_offset):
+def pi0_profile(z, pi_offset, z_min=0.0):
+    """π⁰(z) = a + 1/max(z, z_min)²  (z_min keeps grid values finite below the particles)."""
+    z = np.maximum(z, z_min)
     return pi_offset + 1.0 / (z * z)
 
 
@@ -54,8 +57,8 @@ def pi0_field(case, grid):
     """Global Vec of π⁰_i on the grid nodes."""
     vec = grid.global_vec()
     z = grid.owned_mesh()[-1]
-    grid.owned(vec)[...] = np.broadcast_to(pi0_profile(z, case.column.pi_offset),
-                                           grid.owned_shape)
+    grid.owned(vec)[...] = np.broadcast_to(
+        pi0_profile(z, case.column.pi_offset, case.column.z_min), grid.owned_shape)
     return vec
 
 
@@ -65,9 +68,10 @@ def balanced_theta(model, pi0, X, g):
     return -g / dpi
 
 
-def masses(case, model, X, theta, volume):
+def deposit_weights(case, model, X, volume):
+    """m_k θ_k = ρ0T0 µ⁰(Z_k) V_k, so that µ_i ≈ µ⁰(z_i) and π(µ_i) ≈ π⁰_i."""
     mu0 = model.thermo.density_from_exner(pi0_profile(X[:, -1], case.column.pi_offset))
-    return model.thermo.rho0T0 * mu0 * volume / theta
+    return model.thermo.rho0T0 * mu0 * volume
 
 
 def perturbation(case, Z, z_lo, z_hi):

@@ -1,13 +1,14 @@
 """The HPM truncation of Euler's equations (§3.2.2), in d = 1, 2, 3 (vertical = last direction).
 
     µ_i   = (1/(γ_i ρ0T0)) Σ_k m_k θ_k ψ_i(X_k)                         (3.8)
-    π_i   = c_p µ_i^{R/c_v}
-    dv_k/dt = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k                          (3.9), f = 0
-    E     = ½ Σ_k m_k |v_k|² + g Σ_k m_k k·X_k + Σ_i γ_i e(µ_i) + ρ0T0 Σ_i γ_i c_i µ_i
+    µ̃     = A µ,  A ≈ (1 − α²∇²)⁻¹  (identity when α = 0)               (3.11)
+    π_i   = c_p µ̃_i^{R/c_v}
+    dv_k/dt = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k,   π* = A (π + c)          (3.9), f = 0
+    E     = ½ Σ_k m_k |v_k|² + g Σ_k m_k k·X_k + Σ_i γ_i [e(µ̃_i) + ρ0T0 c_i µ̃_i]
 
-π*_i = π_i + c_i, where c_i = π⁰_i − π_i(0) is the balance correction of §3.2.4 (zero when the
-case does not ask for it); the last energy term is what makes the corrected force an exact
-gradient, so that E is the modified energy Störmer–Verlet conserves.
+c_i = π⁰_i − π_i(0) is the balance correction of §3.2.4 (absent unless the case asks for it).
+The force is the exact gradient of E: ∂E/∂X_k needs Γ⁻¹AᵀΓ(π + c), which equals A(π + c)
+because ΓA is symmetric (smoothing.py) — hence the second smoothing solve, applied to π.
 """
 import numpy as np
 
@@ -22,21 +23,28 @@ class ParticleOffGrid(Exception):
 
 
 class HPMModel:
-    def __init__(self, grid, particles, physics, timers):
+    def __init__(self, grid, particles, physics, timers, smoothing=None):
         self.grid = grid
         self.particles = particles
         self.thermo = Thermo(physics.cp, physics.R, physics.kappa, physics.p0)
         self.g = float(physics.g)
         self.timers = timers
-        self.mu = grid.global_vec()
+        self.smoother = None
+        if smoothing is not None and smoothing.alpha > 0.0:  # α = 0: no KSP at all
+            from ..smoothing import HelmholtzSmoother
+            self.smoother = HelmholtzSmoother(grid, smoothing.alpha, levels=smoothing.levels,
+                                              rtol=smoothing.rtol, prefix="smooth_")
+        self.mu_raw = grid.global_vec()
+        self.mu = grid.global_vec() if self.smoother else self.mu_raw   # µ̃
         self.pi = grid.global_vec()
-        self.pi_star = grid.global_vec()
+        self.pi_star = grid.global_vec()          # A(π + c): the field the particles feel
+        self.pi_sum = grid.global_vec() if self.smoother else self.pi_star
         self.correction = None  # global Vec c_i, or None
         self._grad = np.zeros((0, grid.dim))
 
-    # -- (3.8) -------------------------------------------------------------------------------
+    # -- (3.8), (3.11) -------------------------------------------------------------------
     def deposit_density(self):
-        """µ_i from the particles (ghost contributions summed across ranks)."""
+        """µ̃ from the particles (ghost contributions summed across ranks, then smoothed)."""
         g = self.grid
         with self.timers("deposit"):
             local = g.local
@@ -45,8 +53,11 @@ class HPMModel:
                 q = m * th * (1.0 / self.thermo.rho0T0)
                 bad = deposit(X, q, *g.kernel_args(), local.getArray())
                 off = ParticleOffGrid(bad, X[bad].copy()) if bad >= 0 else None
-            g.add_local_to_global(local, self.mu)  # collective: reached on every rank
-            self.mu.pointwiseDivide(self.mu, g.gamma)
+            g.add_local_to_global(local, self.mu_raw)  # collective: reached on every rank
+            self.mu_raw.pointwiseDivide(self.mu_raw, g.gamma)
+        if self.smoother:
+            with self.timers("smooth"):
+                self.smoother.apply(self.mu_raw, self.mu)
         if off is not None:
             raise off
         return self.mu
@@ -61,7 +72,18 @@ class HPMModel:
         self.correction = self.grid.global_vec()
         self.correction.waxpy(-1.0, self.pi, pi0)
 
-    # -- (3.9) -------------------------------------------------------------------------------
+    def effective_exner(self):
+        """π* = A(π + c) on the grid (after exner())."""
+        if self.correction is not None:
+            self.pi_sum.waxpy(1.0, self.pi, self.correction)
+        else:
+            self.pi.copy(self.pi_sum)
+        if self.smoother:
+            with self.timers("smooth"):
+                self.smoother.apply(self.pi_sum, self.pi_star)
+        return self.pi_star
+
+    # -- (3.9) ---------------------------------------------------------------------------
     def accelerations(self):
         """A_k = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k for the local particles (deposit included).
 
@@ -73,13 +95,9 @@ class HPMModel:
         except ParticleOffGrid as exc:
             off = exc
         self.exner()
+        src = self.effective_exner()
         g = self.grid
         with self.timers("gather"):
-            if self.correction is not None:
-                self.pi_star.waxpy(1.0, self.pi, self.correction)
-                src = self.pi_star
-            else:
-                src = self.pi
             local = g.to_local(src)
             with self.particles.fields("X", "theta", "A") as (X, th, A):
                 if self._grad.shape[0] != X.shape[0]:
@@ -93,8 +111,13 @@ class HPMModel:
         if off is not None:
             raise off
 
+    def exner_at_particles(self):
+        """π*(X_k) = Σ_i π*_i ψ_i(X_k) from the last force evaluation (local particles)."""
+        with self.particles.fields("X") as X:
+            return self.interpolate(self.pi_star, X)
+
     def frozen_field_gradient(self, field, X):
-        """Σ_i field_i ∇ψ_i(X) for given positions (serial helper for set-up; field global)."""
+        """Σ_i field_i ∇ψ_i(X) for this rank's positions X (collective: ghost update)."""
         g = self.grid
         local = g.to_local(field)
         grad = np.zeros(X.shape)
@@ -112,9 +135,9 @@ class HPMModel:
             raise ParticleOffGrid(bad, X[bad].copy())
         return val
 
-    # -- energy ------------------------------------------------------------------------------
+    # -- energy --------------------------------------------------------------------------
     def energies(self):
-        """(kinetic, potential, internal) energies, summed over ranks.  Uses the current µ."""
+        """(kinetic, potential, internal) energies, summed over ranks.  Uses the current µ̃."""
         comm = self.grid.comm.tompi4py()
         with self.particles.fields("X", "V", "mass") as (X, V, m):
             kin = 0.5 * float(np.dot(m, np.einsum("kd,kd->k", V, V)))
@@ -129,6 +152,9 @@ class HPMModel:
         return float(kin), float(pot), float(internal)
 
     def destroy(self):
-        for v in (self.mu, self.pi, self.pi_star, self.correction):
-            if v is not None:
-                v.destroy()
+        vecs = {id(v): v for v in (self.mu_raw, self.mu, self.pi, self.pi_star, self.pi_sum,
+                                   self.correction) if v is not None}
+        for v in vecs.values():
+            v.destroy()
+        if self.smoother:
+            self.smoother.destroy()

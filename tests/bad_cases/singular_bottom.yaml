@@ -1,3 +1,2 @@
 problem: hydrostatic_column
-grid: {lower: [0.0], upper: [3.25], cells: [64], periodic: [false]}
-column: {z_start: 0.5}
+column: {z_min: 0.0}

@@ -1,0 +1,93 @@
+"""Explicit, non-symplectic Runge–Kutta (Heun, RK4) for (3.9)–(3.10): the reference methods of
+the integrator study (docs/conveyor_belt.md).  Not for production: they do not conserve the
+modified energy, and wall reflection inside a stage is only a position fold.
+
+Stage i: X_i = X0 + c_i h V_{i−1}, V_i = V0 + c_i h A_{i−1}, A_i = a(X_i); then
+X1 = X0 + h Σ b_i V_i, V1 = V0 + h Σ b_i A_i.  Every stage migrates the particles (all swarm
+fields move together) and evaluates the force once: Heun 2, RK4 4 force evaluations per step.
+"""
+import numba
+
+from .timestepping import StormerVerlet
+
+TABLEAUS = {
+    "heun": ((0.0, 1.0), (0.5, 0.5)),
+    "rk4": ((0.0, 0.5, 0.5, 1.0), (1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6)),
+}
+EXTRA_FIELDS = ("X0", "V0", "SX", "SV")
+
+
+@numba.njit(cache=True)
+def _place(X, X0, D, h, lo, hi, periodic):
+    """X = X0 + h D, wrapped (periodic) or folded at walls; −1 or the first bad particle."""
+    n, d = X.shape
+    for k in range(n):
+        for a in range(d):
+            x = X0[k, a] + h * D[k, a]
+            L = hi[a] - lo[a]
+            if not (abs(x - lo[a]) <= 2.0 * L):
+                return k
+            if periodic[a]:
+                if x < lo[a]:
+                    x += L
+                elif x >= hi[a]:
+                    x -= L
+                if x >= hi[a]:
+                    x = lo[a]
+            else:
+                if x < lo[a]:
+                    x = 2.0 * lo[a] - x
+                elif x > hi[a]:
+                    x = 2.0 * hi[a] - x
+                if x < lo[a] or x > hi[a]:
+                    return k
+            X[k, a] = x
+    return -1
+
+
+class ExplicitRK(StormerVerlet):
+    def __init__(self, name, model, dt, timers):
+        super().__init__(model, dt, timers, heating=None)
+        self.c, self.b = TABLEAUS[name]
+        self.name = name
+
+    def _place(self, X, X0, D, h, n, t):
+        g = self.grid
+        k = _place(X, X0, D, h, g.lower, g.upper, g.periodic)
+        return None if k < 0 else f"a particle at {X0[k]} left the grid in one stage"
+
+    def step(self, n, t):
+        h = self.dt
+        with self.timers("push"):
+            with self.particles.fields("X", "V", "A", "X0", "V0", "SX", "SV") as \
+                    (X, V, A, X0, V0, SX, SV):
+                X0[...] = X
+                V0[...] = V
+                SX[...] = self.b[0] * V
+                SV[...] = self.b[0] * A
+        for c, b in zip(self.c[1:], self.b[1:]):
+            with self.timers("push"):
+                with self.particles.fields("X", "V", "A", "X0", "V0") as (X, V, A, X0, V0):
+                    bad = self._place(X, X0, V, c * h, n, t)
+                    V[...] = V0 + (c * h) * A
+            self._agree(bad, n + 1, t + h)
+            with self.timers("migrate"):
+                self.migrated += self.particles.migrate()
+            self._checked(self.model.accelerations, n + 1, t + c * h)
+            with self.timers("push"):
+                with self.particles.fields("V", "A", "SX", "SV") as (V, A, SX, SV):
+                    SX += b * V
+                    SV += b * A
+        with self.timers("push"):
+            with self.particles.fields("X", "V", "X0", "V0", "SX", "SV") as (X, V, X0, V0, SX, SV):
+                bad = self._place(X, X0, SX, h, n, t)
+                V[...] = V0 + h * SV
+        self._agree(bad, n + 1, t + h)
+        with self.timers("migrate"):
+            self.migrated += self.particles.migrate()
+        self._checked(self.model.accelerations, n + 1, t + h)
+
+
+def needs_fields(name):
+    return EXTRA_FIELDS if name in TABLEAUS else ()
+

@@ -1,0 +1,47 @@
+"""Diabatic heating (3.7): dθ_k/dt = Q(X_k, t)/π(X_k), the 'conveyor belt' of §3.2.4.
+
+    Q(x, t) = Q0 · s(t) · [G(x − x_heat) − G(x − x_cool)],   G(r) = exp(−|r|²/(2σ²))
+    s(t)    = sin²(πt/T) on [0, T]           (profile 'sin2', default)
+            = exp(1 − 1/(1 − (2t/T − 1)²))   (profile 'bump', C^∞, peak 1 at T/2)
+            = 0 after T.
+Distances are taken periodically in periodic directions.
+"""
+import numpy as np
+
+
+class ConveyorBelt:
+    def __init__(self, section, grid):
+        self.Q0 = float(section.Q0)
+        self.sigma = float(section.sigma)
+        self.heat = np.asarray(section.heat_centre, float)
+        self.cool = np.asarray(section.cool_centre, float)
+        self.T = float(section.period)
+        self.profile_name = section.profile
+        self.length = grid.upper - grid.lower
+        self.periodic = grid.periodic.astype(bool)
+
+    def profile(self, t):
+        T = self.T
+        if t <= 0.0 or t >= T:
+            return 0.0
+        if self.profile_name == "sin2":
+            return float(np.sin(np.pi * t / T) ** 2)
+        u = 2.0 * t / T - 1.0
+        return float(np.exp(1.0 - 1.0 / (1.0 - u * u)))
+
+    def active(self, t):
+        return self.Q0 != 0.0 and self.profile(t) != 0.0
+
+    def _gauss(self, X, centre):
+        r = X - centre
+        for a in np.nonzero(self.periodic)[0]:
+            L = self.length[a]
+            r[:, a] -= L * np.round(r[:, a] / L)
+        return np.exp(-np.einsum("kd,kd->k", r, r) / (2.0 * self.sigma ** 2))
+
+    def rate(self, X, t):
+        """Q(X_k, t) for positions X (n, d)."""
+        s = self.profile(t)
+        if s == 0.0 or self.Q0 == 0.0:
+            return np.zeros(X.shape[0])
+        return self.Q0 * s * (self._gauss(X, self.heat) - self._gauss(X, self.cool))

@@ -1,0 +1,91 @@
+"""Figures of a finished run:  python -m hpm_petsc.plot OUTPUT_DIR
+
+- kinetic_energy.png   E_kin(t) on a log scale (Fig. 3.2) and the total-energy error
+- circulation_tXX.png  velocity at grid points over θ′ at each saved time (Fig. 3.1), 2D runs
+"""
+import pathlib
+import sys
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def energy_figure(outdir):
+    from .io.diagnostics import read_diagnostics
+    d = read_diagnostics(outdir / "diagnostics.h5")
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    kin = np.maximum(d["kinetic"], 1e-300)
+    a1.semilogy(d["time"], kin)
+    a1.set_ylabel("kinetic energy")
+    a1.set_title("kinetic energy (cf. Fig. 3.2)")
+    a2.plot(d["time"], d["total"] - d["total"][0])
+    a2.set_ylabel("E(t) − E(0)")
+    a2.set_xlabel("t")
+    fig.tight_layout()
+    path = outdir / "kinetic_energy.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def circulation_figures(outdir, stride=None):
+    from .io.fields import read_fields
+    f = read_fields(outdir / "fields.h5")
+    if len(f["nodes"]) != 2:
+        return []
+    nx, nz = (int(n) for n in f["nodes"])
+    lo, hi = f["lower"], f["upper"]
+    x = lo[0] + (hi[0] - lo[0]) * np.arange(nx) / (nx if f["periodic"][0] else nx - 1)
+    z = np.linspace(lo[1], hi[1], nz)
+    plt = _plt()
+    paths = []
+    stride = stride or max(nx // 32, 1)
+    for k, t in enumerate(f["time"]):
+        u = f["u"][k].reshape(nz, nx)
+        w = f["w"][k].reshape(nz, nx)
+        th = f["theta_prime"][k].reshape(nz, nx)
+        fig, ax = plt.subplots(figsize=(7, 6))
+        vmax = np.max(np.abs(th)) or 1.0
+        pc = ax.pcolormesh(x, z, th, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="auto")
+        fig.colorbar(pc, ax=ax, label="θ′")
+        ax.quiver(x[::stride], z[::stride], u[::stride, ::stride], w[::stride, ::stride])
+        ax.set_xlabel("x")
+        ax.set_ylabel("z")
+        ax.set_title(f"velocity at grid points, t = {t:g} (cf. Fig. 3.1)")
+        ax.set_aspect("equal")
+        fig.tight_layout()
+        path = outdir / f"circulation_t{t:g}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def make_plots(outdir):
+    outdir = pathlib.Path(outdir)
+    paths = [energy_figure(outdir)]
+    if (outdir / "fields.h5").exists():
+        paths += circulation_figures(outdir)
+    return paths
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 1 or not (pathlib.Path(argv[0]) / "diagnostics.h5").exists():
+        sys.stderr.write("usage: python -m hpm_petsc.plot OUTPUT_DIR (a run's output directory "
+                         "with diagnostics.h5)\n")
+        return 2
+    for p in make_plots(argv[0]):
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
