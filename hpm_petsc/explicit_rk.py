@@ -56,7 +56,7 @@ class ExplicitRK(StormerVerlet):
         k = _place(X, X0, D, h, g.lower, g.upper, g.periodic)
         return None if k < 0 else f"a particle at {X0[k]} left the grid in one stage"
 
-    def step(self, n, t):
+    def step(self, n, t, last=False):
         h = self.dt
         with self.timers("push"):
             with self.particles.fields("X", "V", "A", "X0", "V0", "SX", "SV") as \

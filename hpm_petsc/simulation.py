@@ -43,7 +43,7 @@ class ColumnRun:
         self._build()
         self.heating = ConveyorBelt(case.heating, self.grid) if case.heating.Q0 != 0.0 else None
         self.stepper = make_stepper(case.integrator.name, self.model, case.time.dt, self.timers,
-                                    self.heating)
+                                    self.heating, case.heating.splitting)
 
     # -- initial state -----------------------------------------------------------------------
     def _build(self):
@@ -185,7 +185,7 @@ def run_column(case, outdir, comm, say=print, help_only=False):
     try:
         with stage("timestepping"):
             for n in range(steps):
-                run.stepper.step(n, t)
+                run.stepper.step(n, t, last=(n + 1 == steps))
                 t = (n + 1) * dt
                 if fields is not None:
                     with timers("output"):

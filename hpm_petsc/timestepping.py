@@ -25,9 +25,11 @@ class StormerVerlet:
     θ update of (3.7) at fixed positions — the force is re-evaluated after each heating
     substep that changed θ (only in cases with heating, only while it is active)."""
 
-    def __init__(self, model, dt, timers, heating=None):
+    def __init__(self, model, dt, timers, heating=None, splitting="strang"):
         self.heating = heating
-        self._stale = False  # θ changed since the last force evaluation
+        self.splitting = splitting
+        self._stale = False   # θ changed since the last force evaluation
+        self._opened = False  # the next step's opening H(Δt/2) was applied already
         self.model = model
         self.particles = model.particles
         self.grid = model.grid
@@ -42,24 +44,36 @@ class StormerVerlet:
 
     def heat(self, h, t):
         """θ_k += h Q(X_k, t)/π*(X_k)  (3.7), π* from the last force evaluation."""
+        bad = None
         with self.timers("heat"):
             pi_p = self.model.exner_at_particles()  # collective
             with self.particles.fields("X", "theta") as (X, th):
-                th += h * self.heating.rate(X, t) / pi_p
+                k = self.heating.update(th, X, pi_p, h, t)
+                if k >= 0:
+                    bad = f"non-positive Exner function {pi_p[k]} at {X[k]} in the heating"
         self._stale = True
+        self._agree(bad, -1, t)
 
-    def step(self, n, t):
-        """Advance from step n (time t) to n + 1."""
+    def step(self, n, t, last=False):
+        """Advance from step n (time t) to n + 1.
+
+        With heating: H(Δt/2) SV H(Δt/2) per step; the closing half of one step and the
+        opening half of the next act at the same X and t and are applied as one H(Δt).
+        `splitting = "strang"` re-evaluates the force after each heating substep (two force
+        evaluations per step while heating is on); "lagged" keeps the force of the previous
+        evaluation for the opening kick (one evaluation; first order in the heating term)."""
         heating = self.heating is not None and (self.heating.active(t) or
                                                 self.heating.active(t + self.dt))
-        if heating:
+        if heating and not self._opened:
             self.heat(0.5 * self.dt, t)
-        if self._stale:
+        if self._stale and self.splitting == "strang":
             self._checked(self.model.accelerations, n, t)
-            self._stale = False
+        self._stale = False
         self._verlet(n, t)
+        self._opened = False
         if heating:
-            self.heat(0.5 * self.dt, t + self.dt)
+            self.heat(0.5 * self.dt if last else self.dt, t + self.dt)
+            self._opened = not last
 
     def _verlet(self, n, t):
         g = self.grid
@@ -104,9 +118,9 @@ def max_speed(particles, comm):
     return comm.tompi4py().allreduce(local, op=MPI.MAX)
 
 
-def make_stepper(name, model, dt, timers, heating=None):
+def make_stepper(name, model, dt, timers, heating=None, splitting="strang"):
     """The integrator named in the case (integrator.name)."""
     if name == "verlet":
-        return StormerVerlet(model, dt, timers, heating)
+        return StormerVerlet(model, dt, timers, heating, splitting)
     from .explicit_rk import ExplicitRK
     return ExplicitRK(name, model, dt, timers)

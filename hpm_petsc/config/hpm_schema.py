@@ -92,6 +92,9 @@ class HeatingSection(Section):
     period: Positive = Field(30.0, description="activation period T")
     profile: Literal["sin2", "bump"] = Field(
         "sin2", description="s(t): sin²(πt/T) on [0, T] or a C∞ bump; zero after T")
+    splitting: Literal["strang", "lagged"] = Field(
+        "strang", description="strang: force re-evaluated after heating (2 per step); "
+                              "lagged: one force evaluation per step")
 
 
 class IntegratorSection(Section):

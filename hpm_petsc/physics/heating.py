@@ -6,6 +6,7 @@
             = 0 after T.
 Distances are taken periodically in periodic directions.
 """
+import numba
 import numpy as np
 
 
@@ -39,9 +40,38 @@ class ConveyorBelt:
             r[:, a] -= L * np.round(r[:, a] / L)
         return np.exp(-np.einsum("kd,kd->k", r, r) / (2.0 * self.sigma ** 2))
 
+    def update(self, theta, X, pi_p, h, t):
+        """θ_k += h Q(X_k, t)/π(X_k) in place (compiled); π must be positive."""
+        s = self.profile(t)
+        if s == 0.0 or self.Q0 == 0.0:
+            return -1
+        return _heat(theta, X, pi_p, h * self.Q0 * s, self.heat, self.cool,
+                     1.0 / (2.0 * self.sigma ** 2), self.length, self.periodic.astype(np.int64))
+
     def rate(self, X, t):
         """Q(X_k, t) for positions X (n, d)."""
         s = self.profile(t)
         if s == 0.0 or self.Q0 == 0.0:
             return np.zeros(X.shape[0])
         return self.Q0 * s * (self._gauss(X, self.heat) - self._gauss(X, self.cool))
+
+
+@numba.njit(cache=True)
+def _heat(theta, X, pi_p, amp, heat, cool, inv2s2, length, periodic):
+    n, d = X.shape
+    for k in range(n):
+        rh = 0.0
+        rc = 0.0
+        for a in range(d):
+            dh = X[k, a] - heat[a]
+            dc = X[k, a] - cool[a]
+            if periodic[a]:
+                dh -= length[a] * np.round(dh / length[a])
+                dc -= length[a] * np.round(dc / length[a])
+            rh += dh * dh
+            rc += dc * dc
+        p = pi_p[k]
+        if not p > 0.0:
+            return k
+        theta[k] += amp * (np.exp(-rh * inv2s2) - np.exp(-rc * inv2s2)) / p
+    return -1

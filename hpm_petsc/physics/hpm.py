@@ -12,6 +12,7 @@ because ΓA is symmetric (smoothing.py) — hence the second smoothing solve, ap
 """
 import numpy as np
 
+from ..kernels import cubic2d
 from ..kernels.particle_mesh import deposit, gather_gradient, interpolate
 from .exner import Thermo
 
@@ -41,6 +42,8 @@ class HPMModel:
         self.pi_sum = grid.global_vec() if self.smoother else self.pi_star
         self.correction = None  # global Vec c_i, or None
         self._grad = np.zeros((0, grid.dim))
+        self._q = np.zeros(0)
+        self.fast2d = grid.dim == 2 and grid.order == 3  # the paper's slice: unrolled kernels
 
     # -- (3.8), (3.11) -------------------------------------------------------------------
     def deposit_density(self):
@@ -50,8 +53,13 @@ class HPMModel:
             local = g.local
             local.set(0.0)
             with self.particles.fields("X", "mass", "theta") as (X, m, th):
-                q = m * th * (1.0 / self.thermo.rho0T0)
-                bad = deposit(X, q, *g.kernel_args(), local.getArray())
+                if self._q.shape[0] != m.shape[0]:
+                    self._q = np.zeros(m.shape[0])
+                q = np.multiply(m, th, out=self._q)
+                if self.thermo.rho0T0 != 1.0:
+                    q *= 1.0 / self.thermo.rho0T0
+                kernel = cubic2d.deposit if self.fast2d else deposit
+                bad = kernel(X, q, *g.kernel_args(), local.getArray())
                 off = ParticleOffGrid(bad, X[bad].copy()) if bad >= 0 else None
             g.add_local_to_global(local, self.mu_raw)  # collective: reached on every rank
             self.mu_raw.pointwiseDivide(self.mu_raw, g.gamma)
@@ -100,14 +108,18 @@ class HPMModel:
         with self.timers("gather"):
             local = g.to_local(src)
             with self.particles.fields("X", "theta", "A") as (X, th, A):
-                if self._grad.shape[0] != X.shape[0]:
-                    self._grad = np.zeros(X.shape)
-                bad = gather_gradient(X, local.getArray(readonly=True), *g.kernel_args(),
-                                      self._grad)
+                field = local.getArray(readonly=True)
+                if self.fast2d:
+                    bad = cubic2d.accelerations(X, field, th, self.g, g.lower, g.inv_h,
+                                                g.nnodes, g.periodic, g.gs, g.gm, A)
+                else:
+                    if self._grad.shape[0] != X.shape[0]:
+                        self._grad = np.zeros(X.shape)
+                    bad = gather_gradient(X, field, *g.kernel_args(), self._grad)
+                    np.multiply(self._grad, -th[:, None], out=A)
+                    A[:, -1] -= self.g
                 if bad >= 0 and off is None:
                     off = ParticleOffGrid(bad, X[bad].copy())
-                np.multiply(self._grad, -th[:, None], out=A)
-                A[:, -1] -= self.g
         if off is not None:
             raise off
 
@@ -130,7 +142,11 @@ class HPMModel:
         g = self.grid
         local = g.to_local(field)
         val = np.zeros(X.shape[0])
-        bad = interpolate(X, local.getArray(readonly=True), *g.kernel_args(), val)
+        if self.fast2d:
+            bad = cubic2d.interpolate(X, local.getArray(readonly=True), g.lower, g.inv_h,
+                                      g.nnodes, g.periodic, g.gs, g.gm, val)
+        else:
+            bad = interpolate(X, local.getArray(readonly=True), *g.kernel_args(), val)
         if bad >= 0:
             raise ParticleOffGrid(bad, X[bad].copy())
         return val
