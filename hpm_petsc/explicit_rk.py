@@ -46,8 +46,8 @@ def _place(X, X0, D, h, lo, hi, periodic):
 
 
 class ExplicitRK(StormerVerlet):
-    def __init__(self, name, model, dt, timers):
-        super().__init__(model, dt, timers, heating=None)
+    def __init__(self, name, model, dt, timers, heating=None):
+        super().__init__(model, dt, timers, heating=heating, splitting="strang")
         self.c, self.b = TABLEAUS[name]
         self.name = name
 
@@ -56,7 +56,8 @@ class ExplicitRK(StormerVerlet):
         k = _place(X, X0, D, h, g.lower, g.upper, g.periodic)
         return None if k < 0 else f"a particle at {X0[k]} left the grid in one stage"
 
-    def step(self, n, t, last=False):
+    def _advance(self, n, t):
+        """One explicit RK step (heating, if any, is split around it by step())."""
         h = self.dt
         with self.timers("push"):
             with self.particles.fields("X", "V", "A", "X0", "V0", "SX", "SV") as \

@@ -21,8 +21,13 @@ def energy_figure(outdir):
     d = read_diagnostics(outdir / "diagnostics.h5")
     plt = _plt()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    kin = np.maximum(d["kinetic"], 1e-300)
-    a1.semilogy(d["time"], kin)
+    kin = d["kinetic"]
+    top = float(np.max(kin)) if kin.size else 0.0
+    if top > 0:
+        a1.semilogy(d["time"], np.maximum(kin, top * 1e-12))
+        a1.set_ylim(top * 1e-8, top * 3)
+    else:
+        a1.plot(d["time"], kin)
     a1.set_ylabel("kinetic energy")
     a1.set_title("kinetic energy (cf. Fig. 3.2)")
     a2.plot(d["time"], d["total"] - d["total"][0])
@@ -52,7 +57,8 @@ def circulation_figures(outdir, stride=None):
         w = f["w"][k].reshape(nz, nx)
         th = f["theta_prime"][k].reshape(nz, nx)
         fig, ax = plt.subplots(figsize=(7, 6))
-        vmax = np.max(np.abs(th)) or 1.0
+        inner = np.abs(th[2:-2]) if th.shape[0] > 8 else np.abs(th)   # walls excluded
+        vmax = float(np.percentile(inner, 99.5)) or 1.0
         pc = ax.pcolormesh(x, z, th, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="auto")
         fig.colorbar(pc, ax=ax, label="θ′")
         ax.quiver(x[::stride], z[::stride], u[::stride, ::stride], w[::stride, ::stride])

@@ -105,7 +105,7 @@ class ColumnRun:
         lo, hi = self.z_range
         with self.particles.fields("X", "V", "gid") as (X, V, gid):
             massive = gid < self.n_massive
-            field = col.perturbation(self.case, X[massive, -1], lo, hi)
+            field = col.perturbation(self.case, X[massive], lo, hi, self.grid)
             if p.kind == "velocity":
                 V[massive, -1] += field
             else:

@@ -69,13 +69,14 @@ class StormerVerlet:
         if self._stale and self.splitting == "strang":
             self._checked(self.model.accelerations, n, t)
         self._stale = False
-        self._verlet(n, t)
+        self._advance(n, t)
         self._opened = False
         if heating:
             self.heat(0.5 * self.dt if last else self.dt, t + self.dt)
             self._opened = not last
 
-    def _verlet(self, n, t):
+    def _advance(self, n, t):
+        """One Störmer–Verlet step of (3.9)–(3.10)."""
         g = self.grid
         half = 0.5 * self.dt
         bad = None
@@ -123,4 +124,4 @@ def make_stepper(name, model, dt, timers, heating=None, splitting="strang"):
     if name == "verlet":
         return StormerVerlet(model, dt, timers, heating, splitting)
     from .explicit_rk import ExplicitRK
-    return ExplicitRK(name, model, dt, timers)
+    return ExplicitRK(name, model, dt, timers, heating)

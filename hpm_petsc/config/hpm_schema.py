@@ -7,7 +7,8 @@ from typing import List, Literal, Optional
 
 from pydantic import Field, model_validator
 
-from .base import Finite, NonNegative, OutputSection, Positive, PositiveInt, Section
+from .base import (Finite, NonNegative, NonNegativeInt, OutputSection, Positive,
+                   PositiveInt, Section)
 
 
 class KeyedValueError(ValueError):
@@ -62,6 +63,8 @@ class PerturbationSection(Section):
         "none", description="smooth initial perturbation of all massive particles")
     amplitude: NonNegative = Field(0.0, description="velocity or displacement amplitude")
     mode: PositiveInt = Field(1, description="vertical half-wavelengths across the column")
+    kx: NonNegativeInt = Field(0, description="horizontal wavenumber: factor cos(2π kx x/L_x) "
+                                              "(d > 1)")
 
 
 class ProbeSection(Section):
@@ -77,6 +80,9 @@ class SmoothingSection(Section):
     levels: PositiveInt = Field(1, description="multigrid levels of the smoother (cells must "
                                                 "be divisible by 2^(levels-1))")
     rtol: Positive = Field(1e-10, description="relative tolerance of the smoothing solve")
+    consistent: bool = Field(True, description="apply the smoother a second time, to π, so the "
+                                               "force is the exact gradient of E (false: for "
+                                               "the energy study only)")
 
 
 class HeatingSection(Section):
@@ -178,8 +184,6 @@ class ColumnCase(Section):
             for key in ("heat_centre", "cool_centre"):
                 if len(getattr(h, key)) != d:
                     raise KeyedValueError(f"heating.{key}", f"needs {d} values (x, ..., z)")
-        if self.integrator.name != "verlet" and h.Q0 != 0.0:
-            raise KeyedValueError("integrator.name", "heating is implemented for 'verlet' only")
         if self.perturbation.kind != "none" and self.perturbation.amplitude == 0.0:
             raise KeyedValueError("perturbation.amplitude", f"must be > 0 for kind "
                                   f"'{self.perturbation.kind}'")

@@ -74,7 +74,11 @@ def deposit_weights(case, model, X, volume):
     return model.thermo.rho0T0 * mu0 * volume
 
 
-def perturbation(case, Z, z_lo, z_hi):
-    """Smooth vertical field A sin(mπ (Z − z_lo)/(z_hi − z_lo)) over the particle column."""
+def perturbation(case, X, z_lo, z_hi, grid):
+    """Smooth vertical field A sin(mπ (Z − z_lo)/(z_hi − z_lo)) · cos(2π kx x/L_x)."""
     p = case.perturbation
-    return p.amplitude * np.sin(p.mode * np.pi * (Z - z_lo) / (z_hi - z_lo))
+    f = p.amplitude * np.sin(p.mode * np.pi * (X[:, -1] - z_lo) / (z_hi - z_lo))
+    if p.kx and grid.dim > 1:
+        Lx = grid.upper[0] - grid.lower[0]
+        f = f * np.cos(2.0 * np.pi * p.kx * (X[:, 0] - grid.lower[0]) / Lx)
+    return f

@@ -31,6 +31,7 @@ class HPMModel:
         self.g = float(physics.g)
         self.timers = timers
         self.smoother = None
+        self.consistent = smoothing is None or smoothing.consistent
         if smoothing is not None and smoothing.alpha > 0.0:  # α = 0: no KSP at all
             from ..smoothing import HelmholtzSmoother
             self.smoother = HelmholtzSmoother(grid, smoothing.alpha, levels=smoothing.levels,
@@ -86,9 +87,11 @@ class HPMModel:
             self.pi_sum.waxpy(1.0, self.pi, self.correction)
         else:
             self.pi.copy(self.pi_sum)
-        if self.smoother:
+        if self.smoother and self.consistent:
             with self.timers("smooth"):
                 self.smoother.apply(self.pi_sum, self.pi_star)
+        elif self.smoother:
+            self.pi_sum.copy(self.pi_star)
         return self.pi_star
 
     # -- (3.9) ---------------------------------------------------------------------------
