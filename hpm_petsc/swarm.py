@@ -12,7 +12,7 @@ from contextlib import contextmanager
 import numpy as np
 from petsc4py import PETSc
 
-from .kernels.particle_mesh import owner_cells
+from .kernels.particle_mesh import count_outside, owner_cells
 
 VECTOR_FIELDS = ("X", "V", "A")   # position, velocity, acceleration (d components)
 SCALAR_FIELDS = ("mass", "theta")
@@ -100,12 +100,14 @@ class Particles:
         comm = self.grid.comm
         if comm.getSize() == 1:
             return 0
+        g = self.grid
         with self.fields("X") as X:
-            dest = self.owners(X)
-        leaving = int(np.count_nonzero(dest != self.rank))
-        total = comm.tompi4py().allreduce(leaving) if not force else 1
+            outside = count_outside(X, g.box_lo, g.box_hi)  # cheap test first
+        total = comm.tompi4py().allreduce(outside) if not force else 1
         if total == 0:
             return 0
+        with self.fields("X") as X:
+            dest = self.owners(X)
         r = self.swarm.getField("DMSwarm_rank")
         try:
             r[:] = dest

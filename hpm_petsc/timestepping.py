@@ -12,7 +12,7 @@ import numpy as np
 from mpi4py import MPI
 
 from .errors import SimulationError
-from .kernels.particle_mesh import drift, kick
+from .kernels.particle_mesh import kick, kick_drift
 from .physics.hpm import ParticleOffGrid
 from .swarm import OutsideGrid
 
@@ -39,7 +39,14 @@ class StormerVerlet:
         self.migrated = 0  # particles sent to another rank, summed over the run
 
     def start(self):
-        """Accelerations at t = 0 (the one force evaluation the first step reuses)."""
+        """Accelerations at t = 0 (the one force evaluation the first step reuses); loads the
+        compiled push kernels now, so that the first step's timing is a step's."""
+        g = self.grid
+        empty = np.zeros((0, g.dim))
+        kick_drift(empty, empty.copy(), empty.copy(), 0.0, 0.0, g.lower, g.upper, g.periodic)
+        kick(empty, empty.copy(), 0.0)
+        if self.heating is not None:
+            self.heating.update(np.zeros(0), empty, np.zeros(0), 0.0, 0.5 * self.heating.T)
         self._checked(self.model.accelerations, 0, 0.0)
 
     def heat(self, h, t):
@@ -82,8 +89,7 @@ class StormerVerlet:
         bad = None
         with self.timers("push"):
             with self.particles.fields("X", "V", "A") as (X, V, A):
-                kick(V, A, half)
-                k = drift(X, V, self.dt, g.lower, g.upper, g.periodic)
+                k = kick_drift(X, V, A, half, self.dt, g.lower, g.upper, g.periodic)
                 if k >= 0:
                     bad = (f"a particle at {np.array2string(X[k], precision=4)} with velocity "
                            f"{np.array2string(V[k], precision=4)} left the grid in one step")

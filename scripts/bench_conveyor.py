@@ -11,6 +11,7 @@ Prints tables and writes output/bench_conveyor.json.
 """
 import argparse
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -19,6 +20,8 @@ import time
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+           OMPI_MCA_rmaps_base_oversubscribe="1")
 sys.path.insert(0, str(ROOT))
 
 
@@ -29,7 +32,9 @@ def run_case(np_, steps, splitting, out):
            str(steps), "-heating_splitting", splitting]
     if np_ > 1:
         cmd = ["mpiexec", "-n", str(np_)] + cmd
-    subprocess.run(cmd, check=True, cwd=ROOT, capture_output=True)
+    res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=ENV)
+    if res.returncode:
+        raise SystemExit(f"bench_conveyor: run failed: {res.stderr.strip()[-500:]}")
     s = json.loads((out / "summary.json").read_text())
     return dict(ranks=np_, splitting=splitting, steps=steps, particles=s["particles"],
                 ms_per_step=1e3 * s["time_per_step_s"],

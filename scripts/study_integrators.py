@@ -9,6 +9,7 @@ Writes output/study_integrators.json and prints a Markdown table.
 """
 import argparse
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -17,6 +18,8 @@ import time
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+           OMPI_MCA_rmaps_base_oversubscribe="1")
 sys.path.insert(0, str(ROOT))
 
 # name, integrator, splitting, alpha, dt, force evaluations per step (with heating)
@@ -38,7 +41,7 @@ def run(case, out, opts, np_):
     if np_ > 1:
         cmd = ["mpiexec", "-n", str(np_)] + cmd
     t0 = time.perf_counter()
-    res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=ENV)
     wall = time.perf_counter() - t0
     summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() \
         else {}

@@ -207,6 +207,30 @@ def drift(X, V, dt, lo, hi, periodic):
 
 
 @numba.njit(cache=True)
+def count_outside(X, box_lo, box_hi):
+    """Number of particles outside the box [box_lo, box_hi) (this rank's cells)."""
+    n, d = X.shape
+    c = 0
+    for k in range(n):
+        for a in range(d):
+            x = X[k, a]
+            if not (x >= box_lo[a] and x < box_hi[a]):
+                c += 1
+                break
+    return c
+
+
+@numba.njit(cache=True)
+def kick_drift(X, V, A, h, dt, lo, hi, periodic):
+    """V += h A, then drift (see `drift`); one pass over the particles."""
+    n, d = V.shape
+    for k in range(n):
+        for a in range(d):
+            V[k, a] += h * A[k, a]
+    return drift(X, V, dt, lo, hi, periodic)
+
+
+@numba.njit(cache=True)
 def kick(V, A, h):
     """V += h A."""
     n, d = V.shape
