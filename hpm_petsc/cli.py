@@ -71,11 +71,27 @@ def main(argv=None):
     try:
         return _run(case_path, opts, comm, say, want_help)
     except CaseError as exc:
+        if exc.source is None and case_path:
+            exc = CaseError(case_path, exc.key, exc.message)
         say(f"hpm_petsc: error: {exc}", err=True)
         return EXIT_BAD_INPUT
     except SimulationError as exc:
         say(f"hpm_petsc: {exc}", err=True)
         return EXIT_BLOW_UP
+    except PETSc.Error as exc:  # e.g. an unknown -smooth_ksp_type: collective, all ranks
+        say(f"hpm_petsc: error: PETSc options: PETSc rejected the set-up (error {exc.ierr}): "
+            f"an invalid PETSc option value, or more MPI ranks than the grid can be split "
+            f"into", err=True)
+        return EXIT_BAD_INPUT
+    except Exception as exc:  # a bug: one line, and no rank left waiting in a collective
+        if os.environ.get("HPM_DEBUG"):
+            raise
+        sys.stderr.write(f"hpm_petsc: internal error on rank {comm.getRank()}: "
+                         f"{exc.__class__.__name__}: {exc} (HPM_DEBUG=1 for a traceback)\n")
+        sys.stderr.flush()
+        if comm.getSize() > 1:
+            comm.tompi4py().Abort(1)
+        return 1
 
 
 def _run(case_path, opts, comm, say, want_help):
@@ -88,15 +104,18 @@ def _run(case_path, opts, comm, say, want_help):
             say(line)
     outdir = pathlib.Path(case.output.dir or os.path.join("output", name))
     if not want_help:
-        try:
-            if comm.getRank() == 0:
+        problem = None
+        if comm.getRank() == 0:
+            try:
                 outdir.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
+            except OSError as exc:
+                problem = exc.strerror or str(exc)
+        problem = comm.tompi4py().bcast(problem)  # every rank fails together
+        if problem is not None:
             from_cli = "output_dir" in opts
             raise CaseError("command line" if from_cli else case_path,
                             "-output_dir" if from_cli else "output.dir",
-                            f"cannot create output directory {outdir} ({exc.strerror})") from None
-        comm.tompi4py().Barrier()
+                            f"cannot create output directory {outdir} ({problem})")
     t0 = time.perf_counter()
     if case.problem == "hydrostatic_column":
         from .simulation import run_column

@@ -2,7 +2,8 @@
 
 CaseError        bad input (case file or option): one line, exit status 2.
 SimulationError  a blow-up detected during time stepping: one line naming the step and the
-                 likely cause, exit status 3; output written so far is kept and closed.
+                 likely cause, exit status 3; the output written so far is kept and closed
+                 (diagnostics.h5, fields.h5, summary.json with "status": "blow-up").
 """
 
 EXIT_BAD_INPUT = 2

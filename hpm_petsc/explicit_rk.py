@@ -23,10 +23,11 @@ def _place(X, X0, D, h, lo, hi, periodic):
     n, d = X.shape
     for k in range(n):
         for a in range(d):
-            x = X0[k, a] + h * D[k, a]
+            step = h * D[k, a]
             L = hi[a] - lo[a]
-            if not (abs(x - lo[a]) <= 2.0 * L):
+            if not (abs(step) < L):
                 return k
+            x = X0[k, a] + step
             if periodic[a]:
                 if x < lo[a]:
                     x += L

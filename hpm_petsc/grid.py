@@ -44,18 +44,10 @@ class Grid:
         self.proc_sizes = da.getProcSizes()
         self.proc_starts = [np.concatenate(([0], np.cumsum(r)[:-1])).astype(np.int64)
                             for r in da.getOwnershipRanges()]
-        # coordinates of this rank's cells, [box_lo, box_hi): particles inside need no migration
-        # (the last wall rank owns the wall node: its box reaches past the wall)
-        self.box_lo = np.array([self.lower[a] + self.h[a] * s for a, (s, e) in
-                                enumerate(self.ranges)])
-        self.box_hi = np.array([self.lower[a] + self.h[a] * e if (self.periodic[a] or
-                                e < self.nnodes[a]) else np.inf
-                                for a, (s, e) in enumerate(self.ranges)])
-        for a, (s, e) in enumerate(self.ranges):
-            if self.periodic[a] and e == self.nnodes[a]:
-                self.box_hi[a] = np.inf  # wrapped positions are < upper anyway
-            if s == 0:
-                self.box_lo[a] = -np.inf
+        # this rank's cells [cell_first, cell_last): particles there need no migration
+        self.cell_first = np.array([st for st, en in self.ranges], dtype=np.int64)
+        self.cell_last = np.array([min(en, c) for (st, en), c in zip(self.ranges, self.cells)],
+                                  dtype=np.int64)
         self.local = da.createLocalVec()
         self.gamma = self._gamma()
 

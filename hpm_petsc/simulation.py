@@ -9,7 +9,7 @@ import time
 import numpy as np
 from mpi4py import MPI
 
-from .errors import SimulationError
+from .errors import CaseError, SimulationError
 from .explicit_rk import needs_fields
 from .grid import Grid
 from .io.diagnostics import DiagnosticsFile
@@ -19,7 +19,7 @@ from .physics import column as col
 from .physics.heating import ConveyorBelt
 from .physics.hpm import HPMModel
 from .profiling import Timers, stage
-from .swarm import Particles
+from .swarm import OutsideGrid, Particles
 from .io.fields import FieldWriter
 from .timestepping import make_stepper, max_speed
 
@@ -75,6 +75,13 @@ class ColumnRun:
         with self.particles.fields("X", "mass", "theta") as (Xl, m, th):
             th[:] = col.balanced_theta(model, field, Xl, g)
             m[:] = q / th
+            ok = bool(np.all(np.isfinite(th) & (th > 0)))
+            worst = float(Xl[np.argmin(np.where(np.isfinite(th), th, -np.inf)), -1]) \
+                if not ok else 0.0
+        if not self.mpi.allreduce(ok, op=MPI.LAND):
+            z = self.mpi.allreduce(worst if not ok else -np.inf, op=MPI.MAX)
+            raise CaseError(None, "column.z_end", f"no hydrostatic balance near z = {z:.4g} "
+                            "(∂π*/∂z ≥ 0 next to the wall); end the column lower")
         self._add_probes(field)
         self.reference_energy = sum(model.energies())
         self._perturb()
@@ -110,11 +117,20 @@ class ColumnRun:
                 V[massive, -1] += field
             else:
                 X[massive, -1] += field
-        self.particles.migrate()
+        try:
+            self.particles.migrate()
+            if self.mpi.size == 1:
+                with self.particles.fields("X") as X:
+                    self.particles.owners(X)
+        except OutsideGrid:
+            raise CaseError(None, "perturbation.amplitude", "the displacement moves particles "
+                            "off the grid; use a smaller amplitude") from None
 
     # -- diagnostics -------------------------------------------------------------------------
     def record(self, step, t):
         with self.timers("diagnostics"):
+            if self.stepper._stale:  # θ changed by a heating substep since the last deposit
+                self.model.deposit_density()
             kin, pot, internal = self.model.energies()
             with self.particles.fields("mass") as m:
                 mass_local = float(np.sum(m))
@@ -171,6 +187,8 @@ def run_column(case, outdir, comm, say=print, help_only=False):
                              case.output.field_times, dt)
         fields.snapshot_theta0()
         fields.maybe_write(0.0)
+    with timers("output"):
+        write_particles(str(outdir / "particles_initial.h5"), run.particles, 0.0, 0)
     first = run.record(0, 0.0)
     diag.append(first)
     e0, kmax = first["total"], first["kinetic"]

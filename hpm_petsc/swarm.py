@@ -20,6 +20,8 @@ ID_FIELD = "gid"                  # global particle id, stored as a real (exact 
 
 
 class OutsideGrid(Exception):
+    """A particle outside the grid (index on this rank, −1 if on another rank)."""
+
     def __init__(self, index):
         self.index = index
 
@@ -93,21 +95,29 @@ class Particles:
             raise OutsideGrid(bad)
         return g.owner_rank(self._cell)
 
-    def migrate(self, force=False):
-        """Send every particle to the rank that owns its cell.  Returns the number moved.
-
-        Collective; every rank takes the same path (the decision uses an allreduce)."""
+    def migrate(self):
+        """Send every particle to the rank that owns its cell.  Returns how many were outside
+        their rank's cells.  Collective; every rank takes the same path (allreduce decisions);
+        a particle off the grid raises OutsideGrid on every rank."""
         comm = self.grid.comm
         if comm.getSize() == 1:
             return 0
         g = self.grid
+        mpi = comm.tompi4py()
         with self.fields("X") as X:
-            outside = count_outside(X, g.box_lo, g.box_hi)  # cheap test first
-        total = comm.tompi4py().allreduce(outside) if not force else 1
+            outside = count_outside(X, g.lower, g.inv_h, g.cells, g.periodic, g.cell_first,
+                                    g.cell_last)  # cheap test first
+        total = mpi.allreduce(outside)
         if total == 0:
             return 0
+        bad = -1
         with self.fields("X") as X:
-            dest = self.owners(X)
+            try:
+                dest = self.owners(X)
+            except OutsideGrid as exc:
+                bad = exc.index
+        if mpi.allreduce(1 if bad >= 0 else 0):
+            raise OutsideGrid(bad)
         r = self.swarm.getField("DMSwarm_rank")
         try:
             r[:] = dest

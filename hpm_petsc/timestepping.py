@@ -5,8 +5,9 @@
     v^{n+1}   = v^{n+1/2} + ½Δt a(X^{n+1})
 
 Symplectic and time-reversible, so the modified energy of physics/hpm.py is conserved to
-O(Δt²) with no drift.  Failures (a particle leaving the grid, a non-finite state) are agreed
-on by all ranks with one allreduce per step and raised as SimulationError everywhere.
+O(Δt²) with no drift.  Failures (a particle leaving the grid, a non-finite state, a failed
+smoothing solve) are agreed on by all ranks (an allreduce after each stage that can fail) and
+raised as SimulationError everywhere.
 """
 import numpy as np
 from mpi4py import MPI
@@ -21,9 +22,12 @@ CFL_CAUSE = ("time step too large for the fastest (acoustic) mode — reduce -ti
 
 
 class StormerVerlet:
-    """Kick–drift–kick; with heating, Strang splitting H(Δt/2) ∘ SV(Δt) ∘ H(Δt/2) where H is the
-    θ update of (3.7) at fixed positions — the force is re-evaluated after each heating
-    substep that changed θ (only in cases with heating, only while it is active)."""
+    """Kick–drift–kick; with heating, the splitting H(Δt/2) ∘ SV(Δt) ∘ H(Δt/2) where H is the θ
+    update of (3.7) at fixed positions, θ_k += h Q(X_k, t)/π*(X_k) with π* of the last force
+    evaluation (π frozen during the substep: the feedback of θ on π inside one substep, of
+    relative size hQ/(πθ), is first order; the time dependence of Q is treated symmetrically).
+    With `strang` the force is re-evaluated after each heating substep that changed θ (only in
+    cases with heating, only while it is active)."""
 
     def __init__(self, model, dt, timers, heating=None, splitting="strang"):
         self.heating = heating
@@ -49,7 +53,7 @@ class StormerVerlet:
             self.heating.update(np.zeros(0), empty, np.zeros(0), 0.0, 0.5 * self.heating.T)
         self._checked(self.model.accelerations, 0, 0.0)
 
-    def heat(self, h, t):
+    def heat(self, h, t, n=0):
         """θ_k += h Q(X_k, t)/π*(X_k)  (3.7), π* from the last force evaluation."""
         bad = None
         with self.timers("heat"):
@@ -59,7 +63,7 @@ class StormerVerlet:
                 if k >= 0:
                     bad = f"non-positive Exner function {pi_p[k]} at {X[k]} in the heating"
         self._stale = True
-        self._agree(bad, -1, t)
+        self._agree(bad, n, t)
 
     def step(self, n, t, last=False):
         """Advance from step n (time t) to n + 1.
@@ -72,14 +76,14 @@ class StormerVerlet:
         heating = self.heating is not None and (self.heating.active(t) or
                                                 self.heating.active(t + self.dt))
         if heating and not self._opened:
-            self.heat(0.5 * self.dt, t)
+            self.heat(0.5 * self.dt, t, n)
         if self._stale and self.splitting == "strang":
             self._checked(self.model.accelerations, n, t)
         self._stale = False
         self._advance(n, t)
         self._opened = False
         if heating:
-            self.heat(0.5 * self.dt if last else self.dt, t + self.dt)
+            self.heat(0.5 * self.dt if last else self.dt, t + self.dt, n + 1)
             self._opened = not last
 
     def _advance(self, n, t):
@@ -107,6 +111,8 @@ class StormerVerlet:
             fn()
         except (ParticleOffGrid, OutsideGrid) as exc:
             bad = f"particle {getattr(exc, 'where', '')} outside this rank's grid"
+        except RuntimeError as exc:  # the smoothing KSP diverged (same verdict on all ranks)
+            bad = f"smoothing solve failed ({exc})"
         self._agree(bad, n, t)
 
     def _agree(self, bad, n, t):

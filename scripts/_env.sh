@@ -1,5 +1,7 @@
 # Sourced by scripts/run and scripts/test: create (once) and activate the project environment.
 # Idempotent: a stamp file records what the venv was built from; when nothing changed this costs ms.
+# Shell options are restored at the end, so sourcing this file does not change the caller's shell.
+_hpm_saved_opts="$(set +o)"
 set -euo pipefail
 HPM_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 HPM_VENV="${HPM_VENV:-$HPM_ROOT/.venv}"
@@ -7,6 +9,7 @@ HPM_APT_PACKAGES="python3-petsc4py python3-mpi4py python3-h5py-mpi python3-venv 
 export PETSC_DIR="${PETSC_DIR:-/usr/lib/petscdir/petsc3.18/x86_64-linux-gnu-real}"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 export OMPI_MCA_rmaps_base_oversubscribe=1
+export OMPI_MCA_btl_vader_single_copy_mechanism=none  # containers often forbid CMA
 # Each MPI rank should use one core: no hidden BLAS/numba threading
 export OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
 
@@ -15,7 +18,8 @@ hpm_stamp() {
 }
 
 hpm_system_ok() {
-  /usr/bin/python3 -c "import petsc4py, mpi4py, h5py, yaml, venv" >/dev/null 2>&1 && command -v mpiexec >/dev/null 2>&1
+  /usr/bin/python3 -c "import petsc4py, mpi4py, h5py, yaml, ensurepip" >/dev/null 2>&1 \
+    && command -v mpiexec >/dev/null 2>&1
 }
 
 hpm_setup() {
@@ -47,3 +51,5 @@ hpm_setup() {
 hpm_setup
 # shellcheck disable=SC1091
 source "$HPM_VENV/bin/activate"
+eval "$_hpm_saved_opts"
+unset _hpm_saved_opts

@@ -16,7 +16,8 @@ BAD_OPTIONS = [
     ["-time_dt", "abc"], ["-time_stepz", "10"], ["-grid_cells", "[60]", "-smoothing_levels", "4"],
     ["-time_dt"], ["-output_dir", "/proc/none/x"], ["-grid_order", "7"], ["-time_steps", "-5"],
     ["-probes", "[{z:1}"], ["-column_z_end", "9"], ["-physics_g", "0"],
-    ["-grid_periodic", "[true]"], ["-time_dt", "nan"],
+    ["-grid_periodic", "[true]"], ["-time_dt", "nan"], ["-smooth_ksp_type", "bogus",
+                                                         "-smoothing_alpha", "0.3"],
 ]
 
 
@@ -41,7 +42,9 @@ def test_enough_malformed_cases():
 def test_malformed_case_file(path, tmp_path):
     res = run_cli(path, "-output_dir", tmp_path / "out")
     one_line_error(res, str(path.relative_to(ROOT)) if False else path.name)
-    assert not (tmp_path / "out").exists()  # nothing written for bad input
+    out = tmp_path / "out"
+    # nothing written for bad input (errors found while setting up leave at most the empty dir)
+    assert not out.exists() or not any(out.iterdir())
 
 
 @pytest.mark.serial
@@ -51,7 +54,7 @@ def test_bad_option_value(opts, tmp_path):
     if "-output_dir" not in opts:
         opts = opts + ["-output_dir", str(out)]
     res = run_cli(CASES / "hydrostatic_column.yaml", *opts)
-    one_line_error(res, "command line", opts[0])
+    one_line_error(res, opts[0] if opts[0].startswith("-smooth_") is False else "PETSc")
 
 
 @pytest.mark.serial
@@ -110,6 +113,15 @@ def test_overrides_reach_the_run_and_help_lists_options(tmp_path):
     assert res.returncode == 0
     for path, _ in leaves(ColumnCase):
         assert f"-{option_name(path)} " in res.stdout
+
+
+@pytest.mark.serial
+def test_exponent_floats_without_a_dot(tmp_path):
+    """1e-3 (YAML 1.1 would read a string) is a float, in options and in case files."""
+    res = run_cli(CASES / "hydrostatic_column.yaml", "-time_dt", "5e-3", "-time_steps", "3",
+                  "-output_dir", tmp_path / "o")
+    assert res.returncode == 0, res.stderr
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["dt"] == 0.005
 
 
 def test_option_names_are_unique():

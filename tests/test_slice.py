@@ -83,13 +83,17 @@ def test_cli_ranks_1_2_3_agree(tmp_path):
                       "-output_plots", "false", np=n)
         assert res.returncode == 0, res.stderr
         out[n] = read_particles(d / "particles_final.h5")
+        start = read_particles(d / "particles_initial.h5")
+        assert np.array_equal(start["gid"], out[n]["gid"])          # none lost or duplicated
+        assert np.array_equal(start["mass"], out[n]["mass"])        # masses exactly conserved
     for n in (2, 3):
         for key in ("X", "V"):
             assert np.abs(out[n][key] - out[1][key]).max() < 1e-10
         # θ ~ 10³ here: agreement relative to its scale (set by the rtol-1e-10 initial solve)
         th = out[1]["theta"]
         assert np.abs(out[n]["theta"] - th).max() < 1e-10 * np.abs(th).max()
-        assert np.array_equal(out[n]["mass"], out[1]["mass"])
+        # m_k = ρ0T0µ⁰V_k/θ_k: agrees across rank counts as θ does
+        assert np.abs(out[n]["mass"] - out[1]["mass"]).max() < 1e-10 * out[1]["mass"].max()
         assert np.array_equal(out[n]["gid"], out[1]["gid"])
 
 

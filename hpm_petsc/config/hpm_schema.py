@@ -3,7 +3,7 @@
 Conventions: the last direction is the vertical one (gravity acts along it); node i of
 direction a sits at lower[a] + i·Δ_a, Δ_a = (upper[a] − lower[a]) / cells[a].
 """
-from typing import List, Literal, Optional
+from typing import Annotated, List, Literal, Optional
 
 from pydantic import Field, model_validator
 
@@ -20,10 +20,14 @@ class KeyedValueError(ValueError):
 
 
 class GridSection(Section):
-    lower: List[Finite] = Field([0.25], description="domain lower corner, one value per direction")
-    upper: List[Finite] = Field([3.25], description="domain upper corner")
-    cells: List[PositiveInt] = Field([64], description="grid cells per direction")
-    periodic: List[bool] = Field([False], description="periodic (true) or reflecting walls (false)")
+    lower: List[Finite] = Field([0.25], min_length=1, max_length=3,
+                                description="domain lower corner, one value per direction")
+    upper: List[Finite] = Field([3.25], min_length=1, max_length=3,
+                                description="domain upper corner")
+    cells: List[Annotated[int, Field(gt=0, le=65536)]] = Field(
+        [64], min_length=1, max_length=3, description="grid cells per direction")
+    periodic: List[bool] = Field([False], min_length=1, max_length=3,
+                                 description="periodic (true) or reflecting walls (false)")
     order: Literal[1, 2, 3] = Field(3, description="B-spline order of the basis ψ_i (3 = cubic)")
 
     @property
@@ -50,10 +54,12 @@ class ColumnSection(Section):
     z_min: Positive = Field(0.25, description="π⁰ uses max(z, z_min): finite at nodes below "
                                               "the particles")
     z_start: Finite = Field(0.5, description="Z_k(0) = z_start + k·spacing·Δz, k = 1, 2, ...")
-    spacing: Positive = Field(0.25, description="vertical particle spacing in units of Δz")
+    spacing: Annotated[float, Field(ge=1e-3, allow_inf_nan=False)] = Field(
+        0.25, description="vertical particle spacing in units of Δz")
     z_end: Optional[Finite] = Field(2.5, description="particles only below this height "
                                                      "(null: up to the top wall)")
-    per_cell: PositiveInt = Field(4, description="particles per cell per horizontal direction")
+    per_cell: Annotated[int, Field(gt=0, le=64)] = Field(
+        4, description="particles per cell per horizontal direction")
     balance_correction: bool = Field(
         True, description="use π_i(t) + π⁰_i − π_i(0) in the force (exact balance at t = 0)")
 
@@ -110,7 +116,7 @@ class IntegratorSection(Section):
 
 class TimeSection(Section):
     dt: Positive = Field(0.01, description="time step Δt")
-    steps: PositiveInt = Field(1000, description="number of Störmer–Verlet steps")
+    steps: PositiveInt = Field(1000, description="number of time steps")
 
 
 class ColumnCase(Section):

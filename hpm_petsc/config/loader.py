@@ -6,12 +6,27 @@ parsed as YAML scalars/lists (``-grid_cells '[128, 128]'``).
 """
 import inspect
 import os
+import re
 
 import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..errors import CaseError
 from .base import Section
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads 1e-3 / 2E5 (no dot) as floats, as PETSc users write them."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+def _yaml(text):
+    return yaml.load(text, Loader=_Loader)
 
 
 def problem_schemas():
@@ -79,7 +94,7 @@ def read_yaml(path):
     except (OSError, UnicodeDecodeError) as exc:
         raise CaseError(path, None, f"cannot read case file ({exc.__class__.__name__})") from None
     try:
-        raw = yaml.safe_load(text)
+        raw = _yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -123,7 +138,7 @@ def load_case(path, options=None):
     problem = raw.get("problem")
     if problem is None:
         raise CaseError(path, "problem", f"missing; expected one of {', '.join(sorted(schemas))}")
-    if problem not in schemas:
+    if not isinstance(problem, str) or problem not in schemas:
         raise CaseError(path, "problem", f"unknown problem {problem!r}; expected one of "
                         f"{', '.join(sorted(schemas))}")
     cls = schemas[problem]
@@ -133,7 +148,7 @@ def load_case(path, options=None):
     for opt, value in options.items():
         if opt in known:
             try:
-                parsed = yaml.safe_load(value) if value != "" else None
+                parsed = _yaml(value) if value != "" else None
             except yaml.YAMLError:
                 raise CaseError("command line", f"-{opt}", f"cannot parse value {value!r}") from None
             if parsed is None:

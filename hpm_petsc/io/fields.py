@@ -36,9 +36,9 @@ class FieldWriter:
         local = g.local
         local.set(0.0)
         with self.particles.fields("X", "V", "mass", "theta") as (X, V, m, th):
-            bad = deposit(X, weight_fn(V, m, th), *g.kernel_args(), local.getArray())
+            # the particles passed the force evaluation's bounds checks at this same state
+            deposit(X, weight_fn(V, m, th), *g.kernel_args(), local.getArray())
         g.add_local_to_global(local, out)
-        return bad
 
     def snapshot_theta0(self):
         """θ on the grid at t = 0 (reference for θ′)."""

@@ -85,7 +85,3 @@ def second_derivative_weights(s, order, d2w):
     d2w[3] = 0.0
     return int(j)
 
-
-def support(order):
-    """Number of nodes a particle touches per direction."""
-    return order + 1

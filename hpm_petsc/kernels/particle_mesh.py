@@ -48,8 +48,12 @@ def _particle_stencil(x, d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, l
         s = (x[a] - lo[a]) * inv_h[a]
         if not np.isfinite(s):
             return False
-        if periodic[a] == 0 and (s < 0.0 or s > nnodes[a] - 1):
-            return False  # outside the walls: folding would hide it
+        if periodic[a] == 0:
+            top = nnodes[a] - 1
+            if s > top and s <= top * (1.0 + 1e-12):
+                s = float(top)  # on the upper wall up to rounding of (x − lo)/Δ
+            if s < 0.0 or s > top:
+                return False  # outside the walls: folding would hide it
         first = stencil(s, order, w[a], dw[a])
         for q in range(order + 1):
             li = _node_index(first, q, nnodes[a], periodic[a], gs[a], gm[a])
@@ -166,9 +170,9 @@ def owner_cells(X, lo, inv_h, cells, periodic, cell):
             if periodic[a]:
                 j = j % cells[a]
             else:
-                if s < 0.0 or s > cells[a]:
+                if s < 0.0 or s > cells[a] * (1.0 + 1e-12):
                     return k
-                if j == cells[a]:
+                if j >= cells[a]:
                     j = cells[a] - 1
             cell[k, a] = j
     return -1
@@ -178,14 +182,15 @@ def owner_cells(X, lo, inv_h, cells, periodic, cell):
 def drift(X, V, dt, lo, hi, periodic):
     """X += dt V, then reflect at walls (elastic: x → 2·wall − x, v → −v) or wrap when periodic.
 
-    Returns −1, or the first particle that moved more than one domain length (a blow-up)."""
+    Returns −1, or the first particle that would move a domain length or more (a blow-up)."""
     n, d = X.shape
     for k in range(n):
         for a in range(d):
-            x = X[k, a] + dt * V[k, a]
+            step = dt * V[k, a]
             L = hi[a] - lo[a]
-            if not (abs(x - lo[a]) <= 2.0 * L):
+            if not (abs(step) < L):  # also NaN / inf
                 return k
+            x = X[k, a] + step
             if periodic[a]:
                 if x < lo[a]:
                     x += L
@@ -207,14 +212,23 @@ def drift(X, V, dt, lo, hi, periodic):
 
 
 @numba.njit(cache=True)
-def count_outside(X, box_lo, box_hi):
-    """Number of particles outside the box [box_lo, box_hi) (this rank's cells)."""
+def count_outside(X, lo, inv_h, cells, periodic, first, last):
+    """Number of particles whose cell (computed exactly as in owner_cells) is not in this
+    rank's cell range [first, last) in every direction."""
     n, d = X.shape
     c = 0
     for k in range(n):
         for a in range(d):
-            x = X[k, a]
-            if not (x >= box_lo[a] and x < box_hi[a]):
+            s = (X[k, a] - lo[a]) * inv_h[a]
+            if not np.isfinite(s):
+                c += 1
+                break
+            j = int(np.floor(s))
+            if periodic[a]:
+                j = j % cells[a]
+            elif j >= cells[a]:
+                j = cells[a] - 1
+            if j < first[a] or j >= last[a]:
                 c += 1
                 break
     return c

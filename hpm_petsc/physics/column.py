@@ -4,8 +4,8 @@
                   z_i below column.z_min use z_min: a grid down to z = 0 stays finite)
     particles     Z_k(0) = z_start + k·s·Δz, k = 1, 2, … below z_end (paper: z_start = 1/2, s = 1/4)
     θ_k           from hydrostatic balance θ_k ∂_Z π⁰(Z_k) = −g,  π⁰(z) = Σ_i ψ_i(z) π⁰_i
-    m_k           = ρ0T0 µ⁰(Z_k) V_k / θ_k,  µ⁰ = (π⁰/c_p)^{R/c_v … inverse}, V_k the particle
-                  volume — so that µ_i ≈ µ⁰(z_i), i.e. π(µ_i) ≈ π⁰_i
+    m_k           = ρ0T0 µ⁰(Z_k) V_k / θ_k,  µ⁰ = (π⁰/c_p)^{c_v/R}, V_k the particle volume —
+                  so that µ_i ≈ µ⁰(z_i), i.e. π(µ_i) ≈ π⁰_i
 and the force uses π_i(t) + π⁰_i − π_i(0) (HPMModel.set_balance_correction), which balances
 the discrete system exactly at t = 0.  Horizontally the particles sit on a lattice of
 `per_cell` points per cell per direction.

@@ -33,27 +33,14 @@ class ConveyorBelt:
     def active(self, t):
         return self.Q0 != 0.0 and self.profile(t) != 0.0
 
-    def _gauss(self, X, centre):
-        r = X - centre
-        for a in np.nonzero(self.periodic)[0]:
-            L = self.length[a]
-            r[:, a] -= L * np.round(r[:, a] / L)
-        return np.exp(-np.einsum("kd,kd->k", r, r) / (2.0 * self.sigma ** 2))
-
     def update(self, theta, X, pi_p, h, t):
-        """θ_k += h Q(X_k, t)/π(X_k) in place (compiled); π must be positive."""
+        """θ_k += h Q(X_k, t)/π(X_k) in place (compiled).  Returns −1, or the first particle
+        with π ≤ 0 (nothing is written for it)."""
         s = self.profile(t)
         if s == 0.0 or self.Q0 == 0.0:
             return -1
         return _heat(theta, X, pi_p, h * self.Q0 * s, self.heat, self.cool,
                      1.0 / (2.0 * self.sigma ** 2), self.length, self.periodic.astype(np.int64))
-
-    def rate(self, X, t):
-        """Q(X_k, t) for positions X (n, d)."""
-        s = self.profile(t)
-        if s == 0.0 or self.Q0 == 0.0:
-            return np.zeros(X.shape[0])
-        return self.Q0 * s * (self._gauss(X, self.heat) - self._gauss(X, self.cool))
 
 
 @numba.njit(cache=True)

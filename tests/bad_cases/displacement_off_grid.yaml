@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+perturbation: {kind: displacement, amplitude: 5.0}

@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+grid: {lower: [], upper: [], cells: [], periodic: []}

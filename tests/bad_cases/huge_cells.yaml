@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+grid: {cells: [99999999999999999999]}

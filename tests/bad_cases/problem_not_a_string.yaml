@@ -1,0 +1,1 @@
+problem: [hydrostatic_column]
