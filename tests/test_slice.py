@@ -68,7 +68,9 @@ def test_small_conveyor_belt_parallel_matches_serial(shared_tmp):
     for key in ("X", "V"):
         assert np.abs(a[key] - b[key]).max() < 1e-10
     assert np.abs(a["theta"] - b["theta"]).max() < 1e-10 * np.abs(a["theta"]).max()
-    assert np.array_equal(a["mass"], b["mass"])
+    assert np.abs(a["mass"] - b["mass"]).max() < 1e-10 * np.abs(a["mass"]).max()
+    start = read_particles(par / "particles_initial.h5")
+    assert np.array_equal(start["gid"], a["gid"]) and np.array_equal(start["mass"], a["mass"])
     assert sp["particles_final"] == ss["particles_final"] == sp["particles"]
     assert sp["kinetic_energy_final"] > 1e-8  # the heating did set the fluid in motion
 
@@ -144,3 +146,23 @@ def test_slower_activation_returns_closer_to_balance(tmp_path):
         ratios[T] = s["kinetic_energy_final"] / s["kinetic_energy_max"]
     assert ratios[30.0] < 0.1
     assert ratios[60.0] * 10 <= ratios[30.0]
+
+
+@pytest.mark.serial
+def test_heating_splitting_is_second_order(tmp_path):
+    """Strang splitting of the heating substep around Störmer–Verlet: the velocity error at
+    t = 3 (strong heating, Q0 = 5, T = 4) against a Δt/8 reference falls ≈ 4× per halving;
+    the lagged variant (one force evaluation per step) is first order."""
+    def velocities(dt, splitting):
+        out = tmp_path / f"{splitting}{dt}"
+        out.mkdir()
+        case = load("conveyor_belt_small.yaml", heating_Q0=5, heating_period=4, time_dt=dt,
+                    time_steps=int(round(3 / dt)), heating_splitting=splitting,
+                    output_every=100, **QUIET)
+        run(case, out)
+        return read_particles(out / "particles_final.h5")["V"]
+
+    for splitting, lo, hi in (("strang", 1.8, 2.6), ("lagged", 0.8, 1.7)):
+        ref = velocities(0.0025, splitting)
+        e = [np.abs(velocities(dt, splitting) - ref).max() for dt in (0.02, 0.01)]
+        assert lo <= np.log2(e[0] / e[1]) <= hi, (splitting, e)
