@@ -58,10 +58,28 @@ def main(argv=None):
             rec[str(eps)][label] = [{"method": r["method"], "wall": r["wall"], "setting": r["setting"]}
                                     for r in order]
     print(f"\nbenchmark wall time {total:.1f} s")
+    fresh = fresh_process_sweep_seconds(out)
+    print(f"default Fig. 2.1 sweep (25 eps) in a fresh process: {fresh:.2f} s (target < 10 s)")
     (out / "work_precision.json").write_text(json.dumps({"rows": rows, "cheapest": rec,
-                                                         "total_wall_s": total}, indent=1))
+                                                         "total_wall_s": total,
+                                                         "fresh_process_sweep_s": fresh},
+                                                        indent=1))
     plot_work_precision(rows, out / "work_precision.png")
     print(f"wrote {out / 'work_precision.json'} and {out / 'work_precision.png'}")
+
+
+def fresh_process_sweep_seconds(out):
+    """Wall time of `run()` on the default two-oscillator case in a new interpreter."""
+    import subprocess
+    import time
+    code = ("import pathlib,sys;from hpm_petsc.adiabatic.schema import TwoOscillatorsCase;"
+            "from hpm_petsc.adiabatic.run import run;"
+            "run(TwoOscillatorsCase(),pathlib.Path(sys.argv[1]),None)")
+    target = out / "fresh_sweep"
+    target.mkdir(parents=True, exist_ok=True)
+    tic = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code, str(target)], check=True)
+    return time.perf_counter() - tic
 
 
 if __name__ == "__main__":
