@@ -6,8 +6,8 @@ Stage i: X_i = X0 + c_i h V_{i−1}, V_i = V0 + c_i h A_{i−1}, A_i = a(X_i); t
 X1 = X0 + h Σ b_i V_i, V1 = V0 + h Σ b_i A_i.  Every stage migrates the particles (all swarm
 fields move together) and evaluates the force once: Heun 2, RK4 4 force evaluations per step.
 """
-import numba
 
+from .kernels.particle_mesh import displace
 from .timestepping import StormerVerlet
 
 TABLEAUS = {
@@ -15,35 +15,6 @@ TABLEAUS = {
     "rk4": ((0.0, 0.5, 0.5, 1.0), (1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6)),
 }
 EXTRA_FIELDS = ("X0", "V0", "SX", "SV")
-
-
-@numba.njit(cache=True)
-def _place(X, X0, D, h, lo, hi, periodic):
-    """X = X0 + h D, wrapped (periodic) or folded at walls; −1 or the first bad particle."""
-    n, d = X.shape
-    for k in range(n):
-        for a in range(d):
-            step = h * D[k, a]
-            L = hi[a] - lo[a]
-            if not (abs(step) < L):
-                return k
-            x = X0[k, a] + step
-            if periodic[a]:
-                if x < lo[a]:
-                    x += L
-                elif x >= hi[a]:
-                    x -= L
-                if x >= hi[a]:
-                    x = lo[a]
-            else:
-                if x < lo[a]:
-                    x = 2.0 * lo[a] - x
-                elif x > hi[a]:
-                    x = 2.0 * hi[a] - x
-                if x < lo[a] or x > hi[a]:
-                    return k
-            X[k, a] = x
-    return -1
 
 
 class ExplicitRK(StormerVerlet):
@@ -54,7 +25,7 @@ class ExplicitRK(StormerVerlet):
 
     def _place(self, X, X0, D, h, n, t):
         g = self.grid
-        k = _place(X, X0, D, h, g.lower, g.upper, g.periodic)
+        k = displace(X, X0, D, h, g.lower, g.upper, g.periodic, False)
         return None if k < 0 else f"a particle at {X0[k]} left the grid in one stage"
 
     def _advance(self, n, t):

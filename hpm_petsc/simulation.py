@@ -139,6 +139,15 @@ class ColumnRun:
                         total=kin + pot + internal, max_speed=max_speed(self.particles, self.comm),
                         particles=self.particles.global_size, mass=mass)
 
+    def exact_total_mass(self):
+        """Σ m_k exactly rounded (math.fsum over all particles on rank 0): independent of the
+        particle order and of the number of ranks, so conservation shows bit for bit."""
+        import math
+        with self.particles.fields("mass") as m:
+            parts = self.mpi.gather(m.copy())
+        total = math.fsum(np.concatenate(parts)) if self.mpi.rank == 0 else None
+        return self.mpi.bcast(total)
+
     def probe_heights(self):
         """Heights of the probes ordered by probe index (collective)."""
         z = np.zeros(self.n_probes)
@@ -190,6 +199,7 @@ def run_column(case, outdir, comm, say=print, help_only=False):
     with timers("output"):
         write_particles(str(outdir / "particles_initial.h5"), run.particles, 0.0, 0)
     first = run.record(0, 0.0)
+    mass0 = run.exact_total_mass()
     diag.append(first)
     e0, kmax = first["total"], first["kinetic"]
     scale = energy_scale(run, e0)
@@ -247,7 +257,7 @@ def run_column(case, outdir, comm, say=print, help_only=False):
         max_speed_final=last["max_speed"], kinetic_energy_final=last["kinetic"],
         kinetic_energy_max=kmax, energy_initial=e0, energy_balanced=run.reference_energy,
         energy_scale=scale, energy_rel_error_max=err_max / scale if scale else 0.0,
-        particles_final=last["particles"], mass_initial=first["mass"], mass_final=last["mass"],
+        particles_final=last["particles"], mass_initial=mass0, mass_final=run.exact_total_mass(),
         migrated_particles=run.stepper.migrated)
     if run.n_probes:
         summary["probes"] = probe_summary(run, outdir)

@@ -76,9 +76,10 @@ def test_modified_energy_second_order_no_drift(shared_tmp):
 
 
 def test_parallel_run_matches_serial_run_in_process(shared_tmp):
-    """On COMM_WORLD (1, 2 or 3 ranks) and on COMM_SELF the trajectories agree to 1e-10."""
+    """Acceptance 4: on COMM_WORLD (1, 2 or 3 ranks) and on COMM_SELF the trajectories agree
+    to 1e-10 after 1000 steps of the perturbed column; count and total mass exactly conserved."""
     mpi = PETSc.COMM_WORLD.tompi4py()
-    kw = dict(time_steps=400, perturbation_amplitude=0.05, probes="[]", output_progress="false")
+    kw = dict(time_steps=1000, perturbation_amplitude=0.05, probes="[]", output_progress="false")
     par = shared_tmp / "par"
     ser = shared_tmp / f"ser{mpi.rank}"
     for p in (par, ser):
@@ -94,5 +95,6 @@ def test_parallel_run_matches_serial_run_in_process(shared_tmp):
     assert np.abs(a["V"] - b["V"]).max() < 1e-10
     assert np.array_equal(a["mass"], b["mass"])
     assert sp["particles_final"] == ss["particles_final"] == sp["particles"]
+    assert sp["mass_final"] == sp["mass_initial"] == ss["mass_final"]  # exactly, any ranks
     if mpi.size > 1:
         assert sp["migrated_particles"] > 0

@@ -85,6 +85,8 @@ def test_cli_ranks_1_2_3_agree(tmp_path):
                       "-output_plots", "false", np=n)
         assert res.returncode == 0, res.stderr
         out[n] = read_particles(d / "particles_final.h5")
+        s = json.loads((d / "summary.json").read_text())
+        assert s["mass_final"] == s["mass_initial"] and s["particles_final"] == s["particles"]
         start = read_particles(d / "particles_initial.h5")
         assert np.array_equal(start["gid"], out[n]["gid"])          # none lost or duplicated
         assert np.array_equal(start["mass"], out[n]["mass"])        # masses exactly conserved

@@ -42,6 +42,15 @@ def _fast_base(s, nn, per, gs, gm):
     return loc
 
 
+@numba.njit(inline="always", cache=True)
+def _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm):
+    """Grid coordinates of particle k and the fast-path bases (−1: take the slow path)."""
+    sx = (X[k, 0] - lo[0]) * inv_h[0]
+    sz = (X[k, 1] - lo[1]) * inv_h[1]
+    return (sx, sz, _fast_base(sx, nnodes[0], periodic[0], gs[0], gm[0]),
+            _fast_base(sz, nnodes[1], periodic[1], gs[1], gm[1]))
+
+
 @numba.njit(cache=True)
 def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
     n = X.shape[0]
@@ -50,10 +59,7 @@ def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        sx = (X[k, 0] - lo[0]) * inv_h[0]
-        sz = (X[k, 1] - lo[1]) * inv_h[1]
-        bx = _fast_base(sx, nnodes[0], periodic[0], gs[0], gm[0])
-        bz = _fast_base(sz, nnodes[1], periodic[1], gs[1], gm[1])
+        sx, sz, bx, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
         qk = q[k]
         if bx >= 0 and bz >= 0:
             x0, x1, x2, x3 = _w(sx - np.floor(sx))
@@ -86,10 +92,7 @@ def accelerations(X, field, theta, g, lo, inv_h, nnodes, periodic, gs, gm, A):
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        sx = (X[k, 0] - lo[0]) * inv_h[0]
-        sz = (X[k, 1] - lo[1]) * inv_h[1]
-        bx = _fast_base(sx, nnodes[0], periodic[0], gs[0], gm[0])
-        bz = _fast_base(sz, nnodes[1], periodic[1], gs[1], gm[1])
+        sx, sz, bx, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
         gx = 0.0
         gz = 0.0
         if bx >= 0 and bz >= 0:
@@ -130,10 +133,7 @@ def interpolate(X, field, lo, inv_h, nnodes, periodic, gs, gm, val):
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        sx = (X[k, 0] - lo[0]) * inv_h[0]
-        sz = (X[k, 1] - lo[1]) * inv_h[1]
-        bx = _fast_base(sx, nnodes[0], periodic[0], gs[0], gm[0])
-        bz = _fast_base(sz, nnodes[1], periodic[1], gs[1], gm[1])
+        sx, sz, bx, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
         v = 0.0
         if bx >= 0 and bz >= 0:
             x0, x1, x2, x3 = _w(sx - np.floor(sx))

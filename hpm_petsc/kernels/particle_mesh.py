@@ -179,18 +179,19 @@ def owner_cells(X, lo, inv_h, cells, periodic, cell):
 
 
 @numba.njit(cache=True)
-def drift(X, V, dt, lo, hi, periodic):
-    """X += dt V, then reflect at walls (elastic: x → 2·wall − x, v → −v) or wrap when periodic.
+def displace(X, X0, D, h, lo, hi, periodic, reflect_D):
+    """X = X0 + h D, wrapped in periodic directions and folded at walls (x → 2·wall − x);
+    with reflect_D the folded component of D is reversed too (elastic reflection).  X may be X0.
 
     Returns −1, or the first particle that would move a domain length or more (a blow-up)."""
     n, d = X.shape
     for k in range(n):
         for a in range(d):
-            step = dt * V[k, a]
+            step = h * D[k, a]
             L = hi[a] - lo[a]
             if not (abs(step) < L):  # also NaN / inf
                 return k
-            x = X[k, a] + step
+            x = X0[k, a] + step
             if periodic[a]:
                 if x < lo[a]:
                     x += L
@@ -199,16 +200,20 @@ def drift(X, V, dt, lo, hi, periodic):
                 if x >= hi[a]:  # x = hi − tiny rounded up
                     x = lo[a]
             else:
-                if x < lo[a]:
-                    x = 2.0 * lo[a] - x
-                    V[k, a] = -V[k, a]
-                elif x > hi[a]:
-                    x = 2.0 * hi[a] - x
-                    V[k, a] = -V[k, a]
+                if x < lo[a] or x > hi[a]:
+                    x = 2.0 * (lo[a] if x < lo[a] else hi[a]) - x
+                    if reflect_D:
+                        D[k, a] = -D[k, a]
                 if x < lo[a] or x > hi[a]:
                     return k
             X[k, a] = x
     return -1
+
+
+@numba.njit(cache=True)
+def drift(X, V, dt, lo, hi, periodic):
+    """X += dt V with elastic reflection at walls (v → −v) and wrapping when periodic."""
+    return displace(X, X, V, dt, lo, hi, periodic, True)
 
 
 @numba.njit(cache=True)
