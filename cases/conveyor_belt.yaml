@@ -1,9 +1,10 @@
 # The conveyor belt of Cotter & Reich §3.2.4 (Figs 3.1–3.2) at the paper's size:
 # 128×128 grid on [0, 2π]² (periodic x, walls z), cubic B-splines, Δt = 0.01, α = 0.3927.
 # The column of §3.2.4 repeated in x: particles on a lattice, 4 per cell in x and Z_k(0) =
-# 1/2 + kΔz/4 for 1/2 < Z < 2π — 512 × 471 = 241 152 particles (the paper's 262 144 = 16 per
-# cell over the whole square; we keep the column's Z > 1/2 and leave z < 1/2 empty, with
-# π⁰ = 10 + 1/max(z, 1/4)² on the grid nodes there).
+# 1/2 + kΔz/4 for 1/2 < Z < 2π − Δz — 512 × 467 = 239 104 particles (the paper's 262 144 = 16
+# per cell over the whole square; we keep the column's Z > 1/2 and leave z < 1/2 empty, with
+# π⁰ = 10 + 1/max(z, 1/4)² on the grid nodes there, and keep the top cell empty: there the
+# folded splines flatten ∂π⁰/∂z and balance would need θ far above z³/2).
 # Heating near (3π/2, π), cooling near (π/2, π), smoothly switched on and off over T = 30.
 problem: hydrostatic_column
 grid:
@@ -13,7 +14,7 @@ grid:
   periodic: [true, false]
   order: 3
 physics: {g: 1.0, cp: 1.0, R: 1.0, kappa: 1.0, p0: 1.0}
-column: {pi_offset: 10.0, z_min: 0.25, z_start: 0.5, spacing: 0.25, per_cell: 4, z_end: null}
+column: {pi_offset: 10.0, z_min: 0.25, z_start: 0.5, spacing: 0.25, per_cell: 4, z_end: 6.2341}
 smoothing: {alpha: 0.3927, levels: 5, rtol: 1.0e-10}
 heating:
   Q0: 1.0

@@ -48,9 +48,9 @@ class ColumnRun:
     # -- initial state -----------------------------------------------------------------------
     def _build(self):
         """Balanced initial state of §3.2.4.  The deposit weights m_k θ_k = ρ0T0 µ⁰(Z_k) V_k do
-        not depend on θ, so: deposit → π(0) → correction c → π* = A(π(0) + c), and only then
-        θ_k = −g/∂_Z π*(Z_k) and m_k = ρ0T0 µ⁰ V_k/θ_k — balance against the very field the
-        force will use (with smoothing, π* = Aπ⁰ rather than π⁰)."""
+        not depend on θ, so: deposit → π(0) → correction c → π* = Aπ(0) + c (= π⁰), and only
+        then θ_k = −g/∂_Z π*(Z_k) and m_k = ρ0T0 µ⁰ V_k/θ_k — balance against the very field
+        the force will use."""
         case, grid, model = self.case, self.grid, self.model
         g = case.physics.g
         X, volume = col.lattice(case, grid)

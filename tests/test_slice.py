@@ -121,11 +121,13 @@ def test_heating_drives_the_conveyor_belt(tmp_path):
 
 @pytest.mark.serial
 def test_alpha_zero_blows_up_with_a_message(tmp_path):
-    """Acceptance 4: α = 0 at Δt = 0.01 is unstable: status ≠ 0, one line naming the step and
-    the likely cause, the diagnostics so far intact, no NaN result reported as success."""
+    """Acceptance 4: α = 0 at Δt = 0.01 on the paper's grid is unstable (acoustic CFL; it
+    blows up within ~40 steps): status ≠ 0, one line naming the step and the likely cause, the
+    diagnostics so far intact, no NaN result reported as success."""
     out = tmp_path / "o"
-    res = run_cli(CASES / "conveyor_belt_small.yaml", "-smoothing_alpha", "0", "-time_steps",
-                  3000, "-output_dir", out, "-output_plots", "false")
+    res = run_cli(CASES / "conveyor_belt.yaml", "-smoothing_alpha", "0", "-time_steps",
+                  3000, "-output_dir", out, "-output_plots", "false", "-output_field_times",
+                  "[]")
     assert res.returncode == 3
     line = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert len(line) == 1 and "blow-up at step" in line[0] and "smoothing_alpha" in line[0]

@@ -3,12 +3,14 @@
     µ_i   = (1/(γ_i ρ0T0)) Σ_k m_k θ_k ψ_i(X_k)                         (3.8)
     µ̃     = A µ,  A ≈ (1 − α²∇²)⁻¹  (identity when α = 0)               (3.11)
     π_i   = c_p µ̃_i^{R/c_v}
-    dv_k/dt = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k,   π* = A (π + c)          (3.9), f = 0
-    E     = ½ Σ_k m_k |v_k|² + g Σ_k m_k k·X_k + Σ_i γ_i [e(µ̃_i) + ρ0T0 c_i µ̃_i]
+    dv_k/dt = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k,   π* = A π + c            (3.9), f = 0
+    E     = ½ Σ_k m_k |v_k|² + g Σ_k m_k k·X_k + Σ_i γ_i [e(µ̃_i) + ρ0T0 c_i µ_i]
 
-c_i = π⁰_i − π_i(0) is the balance correction of §3.2.4 (absent unless the case asks for it).
-The force is the exact gradient of E: ∂E/∂X_k needs Γ⁻¹AᵀΓ(π + c), which equals A(π + c)
-because ΓA is symmetric (smoothing.py) — hence the second smoothing solve, applied to π.
+c_i = π⁰_i − (Aπ(0))_i is the balance correction of §3.2.4 (absent unless the case asks for
+it): at t = 0, π* = π⁰ exactly, whatever the smoothing does near walls.  The force is the
+exact gradient of E: the internal energy of µ̃ = Aµ gives Γ⁻¹AᵀΓπ = Aπ because ΓA is
+symmetric (smoothing.py) — hence the second smoothing solve, applied to π — and the linear
+correction term, written with the unsmoothed µ, gives c itself.
 """
 import numpy as np
 
@@ -39,8 +41,8 @@ class HPMModel:
         self.mu_raw = grid.global_vec()
         self.mu = grid.global_vec() if self.smoother else self.mu_raw   # µ̃
         self.pi = grid.global_vec()
-        self.pi_star = grid.global_vec()          # A(π + c): the field the particles feel
-        self.pi_sum = grid.global_vec() if self.smoother else self.pi_star
+        self.pi_smooth = grid.global_vec() if self.smoother else None   # Aπ
+        self.pi_star = grid.global_vec()          # Aπ + c: the field the particles feel
         self.correction = None  # global Vec c_i, or None
         self._grad = np.zeros((0, grid.dim))
         self._q = np.zeros(0)
@@ -77,21 +79,23 @@ class HPMModel:
         return self.pi
 
     def set_balance_correction(self, pi0):
-        """c_i = π⁰_i − π_i(0) (§3.2.4); call after the initial deposit_density/exner."""
+        """c_i = π⁰_i − (Aπ(0))_i (§3.2.4); call after the initial deposit_density/exner."""
+        self.correction = None
+        smoothed = self.effective_exner()
         self.correction = self.grid.global_vec()
-        self.correction.waxpy(-1.0, self.pi, pi0)
+        self.correction.waxpy(-1.0, smoothed, pi0)
 
     def effective_exner(self):
-        """π* = A(π + c) on the grid (after exner())."""
-        if self.correction is not None:
-            self.pi_sum.waxpy(1.0, self.pi, self.correction)
-        else:
-            self.pi.copy(self.pi_sum)
+        """π* = Aπ + c on the grid (after exner())."""
+        smoothed = self.pi
         if self.smoother and self.consistent:
             with self.timers("smooth"):
-                self.smoother.apply(self.pi_sum, self.pi_star)
-        elif self.smoother:
-            self.pi_sum.copy(self.pi_star)
+                self.smoother.apply(self.pi, self.pi_smooth)  # warm start: last Aπ
+            smoothed = self.pi_smooth
+        if self.correction is not None:
+            self.pi_star.waxpy(1.0, smoothed, self.correction)
+        else:
+            smoothed.copy(self.pi_star)
         return self.pi_star
 
     # -- (3.9) ---------------------------------------------------------------------------
@@ -164,14 +168,14 @@ class HPMModel:
         g = self.grid
         mu = g.owned(self.mu)
         dens = self.thermo.internal_energy_density(mu)
-        if self.correction is not None:
-            dens = dens + self.thermo.rho0T0 * g.owned(self.correction) * mu
+        if self.correction is not None:  # with the unsmoothed µ (see the module docstring)
+            dens = dens + self.thermo.rho0T0 * g.owned(self.correction) * g.owned(self.mu_raw)
         internal = float(np.sum(g.owned(g.gamma) * dens))
         kin, pot, internal = comm.allreduce(np.array([kin, pot, internal]))
         return float(kin), float(pot), float(internal)
 
     def destroy(self):
-        vecs = {id(v): v for v in (self.mu_raw, self.mu, self.pi, self.pi_star, self.pi_sum,
+        vecs = {id(v): v for v in (self.mu_raw, self.mu, self.pi, self.pi_smooth, self.pi_star,
                                    self.correction) if v is not None}
         for v in vecs.values():
             v.destroy()
