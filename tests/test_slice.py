@@ -65,10 +65,9 @@ def test_small_conveyor_belt_parallel_matches_serial(shared_tmp):
     ss = run(load("conveyor_belt_small.yaml", **kw), ser, PETSc.COMM_SELF)
     a, b = read_particles(par / "particles_final.h5"), read_particles(ser / "particles_final.h5")
     assert np.array_equal(a["gid"], b["gid"])
-    for key in ("X", "V"):
+    for key in ("X", "V", "theta"):
         assert np.abs(a[key] - b[key]).max() < 1e-10
-    assert np.abs(a["theta"] - b["theta"]).max() < 1e-10 * np.abs(a["theta"]).max()
-    assert np.abs(a["mass"] - b["mass"]).max() < 1e-10 * np.abs(a["mass"]).max()
+    assert np.array_equal(a["mass"], b["mass"])
     start = read_particles(par / "particles_initial.h5")
     assert np.array_equal(start["gid"], a["gid"]) and np.array_equal(start["mass"], a["mass"])
     assert sp["particles_final"] == ss["particles_final"] == sp["particles"]
@@ -91,13 +90,9 @@ def test_cli_ranks_1_2_3_agree(tmp_path):
         assert np.array_equal(start["gid"], out[n]["gid"])          # none lost or duplicated
         assert np.array_equal(start["mass"], out[n]["mass"])        # masses exactly conserved
     for n in (2, 3):
-        for key in ("X", "V"):
+        for key in ("X", "V", "theta"):
             assert np.abs(out[n][key] - out[1][key]).max() < 1e-10
-        # θ ~ 10³ here: agreement relative to its scale (set by the rtol-1e-10 initial solve)
-        th = out[1]["theta"]
-        assert np.abs(out[n]["theta"] - th).max() < 1e-10 * np.abs(th).max()
-        # m_k = ρ0T0µ⁰V_k/θ_k: agrees across rank counts as θ does
-        assert np.abs(out[n]["mass"] - out[1]["mass"]).max() < 1e-10 * out[1]["mass"].max()
+        assert np.array_equal(out[n]["mass"], out[1]["mass"])
         assert np.array_equal(out[n]["gid"], out[1]["gid"])
 
 
