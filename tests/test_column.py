@@ -75,26 +75,42 @@ def test_modified_energy_second_order_no_drift(shared_tmp):
     assert s1["energy_rel_error_max"] == pytest.approx(np.abs(e1).max(), rel=1e-12)
 
 
-def test_parallel_run_matches_serial_run_in_process(shared_tmp):
-    """Acceptance 4: on COMM_WORLD (1, 2 or 3 ranks) and on COMM_SELF the trajectories agree
-    to 1e-10 after 1000 steps of the perturbed column; count and total mass exactly conserved."""
+def parallel_vs_serial(shared_tmp, name, **kw):
+    """Run the perturbed column on COMM_WORLD (1, 2 or 3 ranks) and on COMM_SELF."""
     mpi = PETSc.COMM_WORLD.tompi4py()
-    kw = dict(time_steps=1000, perturbation_amplitude=0.05, probes="[]", output_progress="false")
-    par = shared_tmp / "par"
-    ser = shared_tmp / f"ser{mpi.rank}"
-    for p in (par, ser):
-        if mpi.rank == 0 or p == ser:
-            p.mkdir(exist_ok=True)
+    par = shared_tmp / f"par_{name}"
+    ser = shared_tmp / f"ser_{name}{mpi.rank}"
+    if mpi.rank == 0:
+        par.mkdir()
+    ser.mkdir()
     mpi.Barrier()
+    kw = dict(probes="[]", output_progress="false", **kw)
     sp = run(load("hydrostatic_column_perturbed.yaml", **kw), par)
     ss = run(load("hydrostatic_column_perturbed.yaml", **kw), ser, PETSc.COMM_SELF)
     a = read_particles(par / "particles_final.h5")
     b = read_particles(ser / "particles_final.h5")
-    assert np.array_equal(a["gid"], b["gid"])
-    assert np.abs(a["X"] - b["X"]).max() < 1e-10
-    assert np.abs(a["V"] - b["V"]).max() < 1e-10
-    assert np.array_equal(a["mass"], b["mass"])
+    start = read_particles(par / "particles_initial.h5")
+    assert np.array_equal(a["gid"], b["gid"]) and np.array_equal(a["gid"], start["gid"])
+    assert np.array_equal(a["mass"], b["mass"]) and np.array_equal(a["mass"], start["mass"])
     assert sp["particles_final"] == ss["particles_final"] == sp["particles"]
     assert sp["mass_final"] == sp["mass_initial"] == ss["mass_final"]  # exactly, any ranks
-    if mpi.size > 1:
+    return sp, a, b
+
+
+def test_parallel_run_matches_serial_run_in_process(shared_tmp):
+    """Acceptance 4: on COMM_WORLD (1, 2 or 3 ranks) and on COMM_SELF the trajectories of the
+    perturbed column (its case file) agree to 1e-10 after 1000 steps; particle count and
+    total mass exactly conserved."""
+    sp, a, b = parallel_vs_serial(shared_tmp, "case", time_steps=1000)
+    assert np.abs(a["X"] - b["X"]).max() < 1e-10
+    assert np.abs(a["V"] - b["V"]).max() < 1e-10
+
+
+def test_migrations_conserve_particles_exactly(shared_tmp):
+    """A 5× larger perturbation moves particles across rank boundaries: every migration keeps
+    the count and each particle's mass exactly; trajectories still agree to 1e-10."""
+    sp, a, b = parallel_vs_serial(shared_tmp, "big", time_steps=300, perturbation_amplitude=0.05)
+    assert np.abs(a["X"] - b["X"]).max() < 1e-10
+    assert np.abs(a["V"] - b["V"]).max() < 1e-10
+    if PETSc.COMM_WORLD.getSize() > 1:
         assert sp["migrated_particles"] > 0
