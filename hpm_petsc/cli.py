@@ -121,11 +121,11 @@ def _run(case_path, opts, comm, say, want_help):
         from .simulation import run_column
         say(f"hpm_petsc: {name} ({case.problem}, d = {len(case.grid.cells)}, "
             f"{case.time.steps} steps of {case.time.dt}) on {comm.getSize()} rank(s)")
-        summary = run_column(case, outdir, comm, say=say, help_only=want_help)
+        run_column(case, outdir, comm, say=say, help_only=want_help)
     else:
         if want_help:
             return 0
-        summary = _run_adiabatic(case, outdir, comm, t0)
+        _run_adiabatic(case, outdir, comm, t0)
     if want_help:
         return 0
     files = ", ".join(sorted(p.name for p in outdir.iterdir())) if outdir.is_dir() else ""

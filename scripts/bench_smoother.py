@@ -10,7 +10,6 @@ Extra arguments are PETSc options, e.g. -smooth_mg_levels_ksp_type richardson.
 """
 import argparse
 import json
-import os
 import pathlib
 import sys
 import time

@@ -2,7 +2,6 @@
 files and bad option values), a blow-up → status 3 with the step and output kept, overrides,
 -help, the adiabatic cases through the same CLI."""
 import json
-import pathlib
 
 import pytest
 from conftest import CASES, ROOT, run_cli
@@ -41,7 +40,7 @@ def test_enough_malformed_cases():
 @pytest.mark.parametrize("path", BAD, ids=[p.stem for p in BAD])
 def test_malformed_case_file(path, tmp_path):
     res = run_cli(path, "-output_dir", tmp_path / "out")
-    one_line_error(res, str(path.relative_to(ROOT)) if False else path.name)
+    one_line_error(res, path.name)
     out = tmp_path / "out"
     # nothing written for bad input (errors found while setting up leave at most the empty dir)
     assert not out.exists() or not any(out.iterdir())
@@ -54,7 +53,8 @@ def test_bad_option_value(opts, tmp_path):
     if "-output_dir" not in opts:
         opts = opts + ["-output_dir", str(out)]
     res = run_cli(CASES / "hydrostatic_column.yaml", *opts)
-    one_line_error(res, opts[0] if opts[0].startswith("-smooth_") is False else "PETSc")
+    # PETSc itself rejects a bad PETSc option value: the line names "PETSc options"
+    one_line_error(res, "PETSc" if opts[0].startswith("-smooth_") else opts[0])
 
 
 @pytest.mark.serial
