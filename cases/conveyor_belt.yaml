@@ -6,7 +6,7 @@
 # π⁰ = 10 + 1/max(z, 1/4)² on the grid nodes there, and keep the top cell empty: there the
 # folded splines flatten ∂π⁰/∂z and balance would need θ far above z³/2).
 # Heating near (3π/2, π), cooling near (π/2, π), smoothly switched on and off over T = 30.
-problem: hydrostatic_column
+problem: conveyor_belt
 grid:
   lower: [0.0, 0.0]
   upper: [6.283185307179586, 6.283185307179586]

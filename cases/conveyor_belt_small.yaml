@@ -1,5 +1,5 @@
 # A small conveyor belt (§3.2.4) for tests: 32×32 grid on [0, 2π]², 16 particles per cell.
-problem: hydrostatic_column
+problem: conveyor_belt
 grid:
   lower: [0.0, 0.0]
   upper: [6.283185307179586, 6.283185307179586]

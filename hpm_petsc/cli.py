@@ -117,11 +117,12 @@ def _run(case_path, opts, comm, say, want_help):
                             "-output_dir" if from_cli else "output.dir",
                             f"cannot create output directory {outdir} ({problem})")
     t0 = time.perf_counter()
-    if case.problem == "hydrostatic_column":
-        from .simulation import run_column
+    from .config.hpm_schema import HPMCase
+    if isinstance(case, HPMCase):
+        from .run import run_case
         say(f"hpm_petsc: {name} ({case.problem}, d = {len(case.grid.cells)}, "
             f"{case.time.steps} steps of {case.time.dt}) on {comm.getSize()} rank(s)")
-        run_column(case, outdir, comm, say=say, help_only=want_help)
+        run_case(case, outdir, comm, say=say, help_only=want_help)
     else:
         if want_help:
             return 0

@@ -1,7 +1,9 @@
 """Figures of a finished run:  python -m hpm_petsc.plot OUTPUT_DIR
 
-- kinetic_energy.png   E_kin(t) on a log scale (Fig. 3.2) and the total-energy error
-- circulation_tXX.png  velocity at grid points over θ′ at each saved time (Fig. 3.1), 2D runs
+- kinetic_energy.png   E_kin(t) on a log scale (Fig. 3.2), with rotation also E_ag(t), and the
+                       total-energy error
+- circulation_tXX.png  velocity at grid points over θ′ at each saved time (Fig. 3.1), 2D runs;
+                       3D runs: a horizontal cut at mid-height and a vertical cut at mid-y
 """
 import pathlib
 import sys
@@ -21,14 +23,21 @@ def energy_figure(outdir):
     d = read_diagnostics(outdir / "diagnostics.h5")
     plt = _plt()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    kin = d["kinetic"]
-    top = float(np.max(kin)) if kin.size else 0.0
+    curves = [("kinetic", "E_kin")]
+    if "ageostrophic_energy" in d:
+        curves.append(("ageostrophic_energy", "E_ag (ageostrophic)"))
+    top = max([float(np.nanmax(d[k])) for k, _ in curves if d[k].size] + [0.0])
+    for key, label in curves:
+        y = d[key]
+        if top > 0:
+            a1.semilogy(d["time"], np.maximum(y, top * 1e-12), label=label)
+        else:
+            a1.plot(d["time"], y, label=label)
     if top > 0:
-        a1.semilogy(d["time"], np.maximum(kin, top * 1e-12))
         a1.set_ylim(top * 1e-8, top * 3)
-    else:
-        a1.plot(d["time"], kin)
-    a1.set_ylabel("kinetic energy")
+    if len(curves) > 1:
+        a1.legend()
+    a1.set_ylabel("energy")
     a1.set_title("kinetic energy (cf. Fig. 3.2)")
     a2.plot(d["time"], d["total"] - d["total"][0])
     a2.set_ylabel("E(t) − E(0)")
@@ -43,6 +52,8 @@ def energy_figure(outdir):
 def circulation_figures(outdir, stride=None):
     from .io.fields import read_fields
     f = read_fields(outdir / "fields.h5")
+    if len(f["nodes"]) == 3:
+        return cut_figures(outdir, f)
     if len(f["nodes"]) != 2:
         return []
     nx, nz = (int(n) for n in f["nodes"])
@@ -66,6 +77,47 @@ def circulation_figures(outdir, stride=None):
         ax.set_ylabel("z")
         ax.set_title(f"velocity at grid points, t = {t:g} (cf. Fig. 3.1)")
         ax.set_aspect("equal")
+        fig.tight_layout()
+        path = outdir / f"circulation_t{t:g}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def _axis(f, a):
+    lo, hi, n = f["lower"][a], f["upper"][a], int(f["nodes"][a])
+    return lo + (hi - lo) * np.arange(n) / (n if f["periodic"][a] else n - 1)
+
+
+def cut_figures(outdir, f):
+    """3D runs: θ′ with velocity arrows on the horizontal cut at mid-height (u, v) and on the
+    vertical x–z cut at mid-y (u, w), for each saved time."""
+    nx, ny, nz = (int(n) for n in f["nodes"])
+    x, y, z = (_axis(f, a) for a in range(3))
+    plt = _plt()
+    paths = []
+    st = max(nx // 16, 1)
+    for k, t in enumerate(f["time"]):
+        th = f["theta_prime"][k].reshape(nz, ny, nx)
+        u, v, w = (f[c][k].reshape(nz, ny, nx) for c in ("u", "v", "w"))
+        fig, (ah, av) = plt.subplots(1, 2, figsize=(12, 5.5))
+        iz, iy = nz // 2, ny // 2
+        for ax, field, a1, a2, q1, q2, lab in (
+                (ah, th[iz], x, y, u[iz], v[iz], f"z = {z[iz]:.3g}"),
+                (av, th[:, iy, :], x, z, u[:, iy, :], w[:, iy, :], f"y = {y[iy]:.3g}")):
+            inner = np.abs(field[2:-2]) if field.shape[0] > 8 else np.abs(field)
+            vmax = float(np.percentile(inner, 99.5)) or 1.0
+            pc = ax.pcolormesh(a1, a2, field, cmap="RdBu_r", vmin=-vmax, vmax=vmax,
+                               shading="auto")
+            fig.colorbar(pc, ax=ax, label="θ′")
+            ax.quiver(a1[::st], a2[::st], q1[::st, ::st], q2[::st, ::st])
+            ax.set_title(f"t = {t:g}, cut at {lab}")
+            ax.set_aspect("equal")
+        ah.set_xlabel("x")
+        ah.set_ylabel("y")
+        av.set_xlabel("x")
+        av.set_ylabel("z")
         fig.tight_layout()
         path = outdir / f"circulation_t{t:g}.png"
         fig.savefig(path, dpi=110)

@@ -42,6 +42,10 @@ ONE_LEVEL_DEFAULTS = {
 }
 
 
+class SmoothingFailed(Exception):
+    """The smoothing KSP did not converge (same verdict on all ranks: the KSP is collective)."""
+
+
 class HelmholtzSmoother:
     def __init__(self, grid, alpha, levels=1, rtol=1e-10, prefix="smooth_"):
         alpha = float(alpha)
@@ -185,7 +189,7 @@ class HelmholtzSmoother:
         self._iterations = self.ksp.getIterationNumber()
         reason = self.ksp.getConvergedReason()
         if reason < 0:
-            raise RuntimeError(f"Helmholtz smoothing solve diverged (reason {reason}, "
+            raise SmoothingFailed(f"Helmholtz smoothing solve diverged (reason {reason}, "
                                f"{self._iterations} iterations)")
         return dst
 

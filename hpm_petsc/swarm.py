@@ -14,7 +14,8 @@ from petsc4py import PETSc
 
 from .kernels.particle_mesh import count_outside, owner_cells
 
-VECTOR_FIELDS = ("X", "V", "A")   # position, velocity, acceleration (d components)
+VECTOR_FIELDS = ("X", "V", "A")   # position, velocity, acceleration (d components; V has
+                                  # vdim = 3 in a 2.5D slice)
 SCALAR_FIELDS = ("mass", "theta")
 ID_FIELD = "gid"                  # global particle id, stored as a real (exact below 2^53)
 
@@ -27,16 +28,19 @@ class OutsideGrid(Exception):
 
 
 class Particles:
-    def __init__(self, grid, extra_vector_fields=()):
+    def __init__(self, grid, vdim=None, extra_vector_fields=()):
         self.grid = grid
         self.dim = grid.dim
+        self.vdim = int(vdim or grid.dim)
         self.vector_fields = VECTOR_FIELDS + tuple(extra_vector_fields)
+        self._width = {name: self.dim for name in self.vector_fields}
+        self._width["V"] = self.vdim
         sw = PETSc.DMSwarm().create(comm=grid.comm)
         sw.setDimension(self.dim)
         sw.setType(PETSc.DMSwarm.Type.BASIC)
         sw.initializeFieldRegister()
         for name in self.vector_fields:
-            sw.registerField(name, self.dim)
+            sw.registerField(name, self._width[name])
         for name in SCALAR_FIELDS + (ID_FIELD,):
             sw.registerField(name, 1)
         sw.finalizeFieldRegister()
@@ -46,9 +50,6 @@ class Particles:
         self._cell = np.zeros((0, self.dim), dtype=np.int64)
 
     # -- field access --------------------------------------------------------------------
-    def _bs(self, name):
-        return self.dim if name in self.vector_fields else 1
-
     @contextmanager
     def fields(self, *names):
         """Views of the named fields: vector fields as (n, d), scalars as (n,)."""
@@ -56,7 +57,7 @@ class Particles:
         try:
             for name in names:
                 arr = self.swarm.getField(name)
-                arrays.append(arr.reshape(-1, self.dim) if name in self.vector_fields
+                arrays.append(arr.reshape(-1, self._width[name]) if name in self._width
                               else arr.reshape(-1))
             yield arrays if len(arrays) > 1 else arrays[0]
         finally:
@@ -79,7 +80,7 @@ class Particles:
         self.swarm.setLocalSizes(n0 + n, 16)
         with self.fields("X", "V", "A", "mass", "theta", ID_FIELD) as (x, v, a, m, th, ids):
             x[n0:] = X.reshape(n, self.dim)
-            v[n0:] = V.reshape(n, self.dim)
+            v[n0:] = V.reshape(n, self.vdim)
             a[n0:] = 0.0
             m[n0:] = mass
             th[n0:] = theta

@@ -95,7 +95,7 @@ def kernel_speedup(reps=10):
     A = np.zeros_like(X)
     th = np.ones(len(X))
     cubic2d.deposit(X, q, lo, inv_h, 3, nn, per, gs, gm, local)
-    cubic2d.accelerations(X, fl, th, 0.0, lo, inv_h, nn, per, gs, gm, A)
+    cubic2d.accelerations(X, fl, th, 0.0, lo, inv_h, 3, nn, per, gs, gm, A)
     dep_ref, grad_ref = numpy_reference(X, q, field, nx, nz, h)
     lg = local.reshape(129, 132)
     owned = lg[:, 2:130].copy()
@@ -113,7 +113,7 @@ def kernel_speedup(reps=10):
         return 1e3 * min(ts)
 
     t_dep = best(lambda: cubic2d.deposit(X, q, lo, inv_h, 3, nn, per, gs, gm, local))
-    t_gat = best(lambda: cubic2d.accelerations(X, fl, th, 0.0, lo, inv_h, nn, per, gs, gm, A))
+    t_gat = best(lambda: cubic2d.accelerations(X, fl, th, 0.0, lo, inv_h, 3, nn, per, gs, gm, A))
     t_np = best(lambda: numpy_reference(X, q, field, nx, nz, h))
     return dict(particles=len(X), numba_deposit_ms=t_dep, numba_gather_ms=t_gat,
                 numpy_deposit_plus_gather_ms=t_np, speedup=t_np / (t_dep + t_gat))

@@ -6,7 +6,7 @@ import json
 import pytest
 from conftest import CASES, ROOT, run_cli
 
-from hpm_petsc.config.hpm_schema import ColumnCase
+from hpm_petsc.scenes.hydrostatic_column import HydrostaticColumnCase as ColumnCase
 from hpm_petsc.config.loader import leaves, option_name
 
 BAD = sorted((ROOT / "tests" / "bad_cases").glob("*.yaml"))

@@ -6,7 +6,7 @@ from conftest import PETSc, load
 
 from hpm_petsc.io.diagnostics import read_diagnostics
 from hpm_petsc.io.state import read_particles
-from hpm_petsc.simulation import run_column
+from hpm_petsc.run import run_case as run_column
 
 
 def run(case, outdir, comm=None):

@@ -9,7 +9,7 @@ from conftest import CASES, PETSc, load, run_cli
 from hpm_petsc.io.diagnostics import read_diagnostics
 from hpm_petsc.io.fields import read_fields
 from hpm_petsc.io.state import read_particles
-from hpm_petsc.simulation import run_column
+from hpm_petsc.run import run_case as run_column
 
 QUIET = dict(output_progress="false", output_plots="false", output_field_times="[]")
 

@@ -1,7 +1,11 @@
-"""Schema of particle-mesh (HPM) cases: the hydrostatic column of §3.2.4 in d = 1, 2, 3.
+"""Schema shared by every particle-mesh (HPM) scene: grid, thermodynamics, rotation, the
+hydrostatic background of §3.2.4, smoothing, heating, integrator, time, output.
 
-Conventions: the last direction is the vertical one (gravity acts along it); node i of
-direction a sits at lower[a] + i·Δ_a, Δ_a = (upper[a] − lower[a]) / cells[a].
+A scene (hpm_petsc/scenes/NAME.py) subclasses `HPMCase` with `problem: Literal["NAME"]` and
+its own sections.  Conventions: the last direction is the vertical one (gravity acts along
+it); node i of direction a sits at lower[a] + i·Δ_a, Δ_a = (upper[a] − lower[a]) / cells[a].
+Velocities have `grid.velocity_components` components: d, or 3 in a 2.5D slice (d = 2,
+positions (x, z), velocity (u, v, w), nothing depends on y).
 """
 from typing import Annotated, List, Literal, Optional
 
@@ -29,6 +33,9 @@ class GridSection(Section):
     periodic: List[bool] = Field([False], min_length=1, max_length=3,
                                  description="periodic (true) or reflecting walls (false)")
     order: Literal[1, 2, 3] = Field(3, description="B-spline order of the basis ψ_i (3 = cubic)")
+    velocity_components: Optional[Literal[1, 2, 3]] = Field(
+        None, description="velocity components: null = one per direction; 3 with 2 directions "
+                          "= a 2.5D (x, z) slice with velocity (u, v, w)")
 
     @property
     def dim(self):
@@ -45,6 +52,19 @@ class PhysicsSection(Section):
     R: Positive = Field(1.0, description="gas constant R")
     kappa: Positive = Field(1.0, description="R/c_v, exponent of Exner's function π = c_p µ^(R/c_v)")
     p0: Positive = Field(1.0, description="reference pressure p0 (ρ0T0 = p0/R)")
+
+
+class RotationSection(Section):
+    """Coriolis −f k×v of (3.1): f-plane f = f0, β-plane f = f0 + β (y − y0) (3D, walls in y)."""
+
+    f0: Finite = Field(0.0, description="Coriolis parameter f0 (0 = no rotation, no Coriolis step)")
+    beta: Finite = Field(0.0, description="β of the β-plane f = f0 + β (y − y0) (3D, walls in y)")
+    y0: Optional[Finite] = Field(None, description="reference latitude y0 of the β-plane "
+                                                   "(null: mid-channel)")
+
+    @property
+    def on(self):
+        return self.f0 != 0.0 or self.beta != 0.0
 
 
 class ColumnSection(Section):
@@ -119,10 +139,13 @@ class TimeSection(Section):
     steps: PositiveInt = Field(1000, description="number of time steps")
 
 
-class ColumnCase(Section):
-    problem: Literal["hydrostatic_column"]
+class HPMCase(Section):
+    """Sections every HPM scene has; a scene adds `problem: Literal[...]` and its own."""
+
+    problem: str
     grid: GridSection = GridSection()
     physics: PhysicsSection = PhysicsSection()
+    rotation: RotationSection = RotationSection()
     column: ColumnSection = ColumnSection()
     perturbation: PerturbationSection = PerturbationSection()
     probes: List[ProbeSection] = Field([], description="massless test particles")
@@ -193,4 +216,38 @@ class ColumnCase(Section):
         if self.perturbation.kind != "none" and self.perturbation.amplitude == 0.0:
             raise KeyedValueError("perturbation.amplitude", f"must be > 0 for kind "
                                   f"'{self.perturbation.kind}'")
+        self._check_rotation(d)
         return self
+
+    @property
+    def velocity_dim(self):
+        return self.grid.velocity_components or self.grid.dim
+
+    def _check_rotation(self, d):
+        vc = self.grid.velocity_components
+        if vc is not None and vc != d and not (d == 2 and vc == 3):
+            raise KeyedValueError("grid.velocity_components", f"must be {d} (one per direction)"
+                                  + (" or 3 (a 2.5D slice)" if d == 2 else ""))
+        if self.integrator.name != "verlet" and self.velocity_dim != d:
+            raise KeyedValueError("integrator.name", f"'{self.integrator.name}' supports one "
+                                  "velocity component per direction only (no 2.5D slice)")
+        r = self.rotation
+        if not r.on:
+            return
+        if d == 1:
+            raise KeyedValueError("rotation.f0" if r.f0 else "rotation.beta",
+                                  "a 1D column has no rotation (f needs horizontal velocity)")
+        if self.velocity_dim != 3:
+            raise KeyedValueError("rotation.f0", "rotation needs the velocity (u, v, w): a 3D "
+                                  "grid, or grid.velocity_components: 3 for a 2.5D slice")
+        if r.beta != 0.0:
+            if d != 3:
+                raise KeyedValueError("rotation.beta", "the β-plane needs a 3D grid (y varies)")
+            if self.grid.periodic[1]:
+                raise KeyedValueError("rotation.beta", "the β-plane needs walls in y "
+                                      "(grid.periodic: [.., false, false])")
+            if r.y0 is not None and not self.grid.lower[1] <= r.y0 <= self.grid.upper[1]:
+                raise KeyedValueError("rotation.y0", "must lie in the channel [lower, upper] in y")
+        if self.integrator.name != "verlet":
+            raise KeyedValueError("integrator.name", f"'{self.integrator.name}' has no Coriolis "
+                                  "term; rotation runs with verlet")

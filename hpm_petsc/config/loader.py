@@ -30,9 +30,10 @@ def _yaml(text):
 
 
 def problem_schemas():
-    """problem name → schema class (imported lazily so a bad import names itself)."""
-    from .hpm_schema import ColumnCase
-    schemas = {"hydrostatic_column": ColumnCase}
+    """problem name → schema class: every scene of hpm_petsc/scenes/ plus the §2 model
+    problems (imported lazily so a bad import names itself)."""
+    from ..scenes import all_scenes
+    schemas = {name: scene.Case for name, scene in all_scenes().items()}
     try:
         from ..adiabatic.schema import SlowFastCase, TwoOscillatorsCase, VaryingOscillatorCase
     except ImportError:

@@ -5,12 +5,13 @@ import numpy as np
 
 
 class DiagnosticsFile:
-    def __init__(self, path, names, comm, attrs=None, probes=0):
+    def __init__(self, path, names, comm, attrs=None, probes=0, probe_names=("z",)):
         self.rank = comm.getRank()
         self.names = tuple(names)
         self.rows = 0
         self.probe_rows = 0
         self.fh = None
+        self.probe_names = tuple(probe_names) if probes else ()
         if self.rank == 0:
             self.fh = h5py.File(path, "w")
             for n in self.names:
@@ -19,8 +20,10 @@ class DiagnosticsFile:
             if probes:
                 self.fh.create_dataset("probes/time", shape=(0,), maxshape=(None,), dtype="f8",
                                        chunks=(4096,))
-                self.fh.create_dataset("probes/z", shape=(0, probes), maxshape=(None, probes),
-                                       dtype="f8", chunks=(4096, probes))
+                for name in self.probe_names:
+                    self.fh.create_dataset(f"probes/{name}", shape=(0, probes),
+                                           maxshape=(None, probes), dtype="f8",
+                                           chunks=(4096, probes))
             for k, v in (attrs or {}).items():
                 self.fh.attrs[k] = v
 
@@ -34,15 +37,18 @@ class DiagnosticsFile:
         self.rows += 1
         self.fh.flush()
 
-    def append_probes(self, times, z):
+    def append_probes(self, times, rows):
+        """times (n,), rows: name → array (n, n_probes)."""
         if self.fh is None or len(times) == 0:
             return
         n = len(times)
-        t_ds, z_ds = self.fh["probes/time"], self.fh["probes/z"]
+        t_ds = self.fh["probes/time"]
         t_ds.resize((self.probe_rows + n,))
-        z_ds.resize((self.probe_rows + n, z_ds.shape[1]))
         t_ds[self.probe_rows:] = times
-        z_ds[self.probe_rows:] = z
+        for name in self.probe_names:
+            ds = self.fh[f"probes/{name}"]
+            ds.resize((self.probe_rows + n, ds.shape[1]))
+            ds[self.probe_rows:] = rows[name]
         self.probe_rows += n
         self.fh.flush()
 
@@ -61,7 +67,7 @@ def read_diagnostics(path):
     with h5py.File(path, "r") as fh:
         out = {k: np.asarray(fh[k]) for k in fh.keys() if isinstance(fh[k], h5py.Dataset)}
         if "probes" in fh:
-            out["probes/time"] = np.asarray(fh["probes/time"])
-            out["probes/z"] = np.asarray(fh["probes/z"])
+            for name in fh["probes"]:
+                out[f"probes/{name}"] = np.asarray(fh["probes"][name])
         out["attrs"] = dict(fh.attrs)
     return out

@@ -3,7 +3,7 @@
 Velocity at grid points is mass-weighted from the particles,
     u_i = Σ_k m_k u_k ψ_i(X_k) / Σ_k m_k ψ_i(X_k),
 and likewise θ_i; θ′ = θ − θ(t = 0).  Datasets in fields.h5: one per component
-(u, [v,] w), theta, theta_prime, each (n_times, nodes...) — plus `time` (written by rank 0).
+(u, [v,] w; u, v, w in a 2.5D slice), theta, theta_prime, each (n_times, nodes...) — plus `time` (written by rank 0).
 """
 import h5py
 import numpy as np
@@ -23,7 +23,8 @@ class FieldWriter:
         self.dt = dt
         self.done = []
         self.theta0 = None
-        self.vecs = {n: grid.global_vec() for n in COMPONENTS[grid.dim] + ("theta", "theta_prime")}
+        self.components = COMPONENTS[particles.vdim]
+        self.vecs = {n: grid.global_vec() for n in self.components + ("theta", "theta_prime")}
         for n, v in self.vecs.items():
             v.setName(n)
         self._weights = grid.global_vec()
@@ -52,7 +53,7 @@ class FieldWriter:
         w = g.owned(self._weights)
         mask = w > 1e-12 * (np.max(w) if w.size else 1.0)
         inv = np.where(mask, 1.0 / np.where(mask, w, 1.0), 0.0)
-        for a, name in enumerate(COMPONENTS[g.dim]):
+        for a, name in enumerate(self.components):
             self._weighted(lambda V, m, th, a=a: m * V[:, a], self.vecs[name])
             g.owned(self.vecs[name])[...] *= inv
         self._weighted(lambda V, m, th: m * th, self.vecs["theta"])

@@ -2,4 +2,48 @@
 
 Every kernel checks the indices it touches against the array it was given and reports a
 bad particle through its return value instead of writing outside the array.
+
+`kernel_set(dim, order)` picks one set of kernels per (dimension, order), all with one
+signature per role (geometry arguments `lo, inv_h, order, nnodes, periodic, gs, gm`, see
+particle_mesh.py):
+
+    deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out)            out += Σ q ψ
+    accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A)
+                                                             A = −θ Σ field ∇ψ − g e_z
+    interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val)    Σ field ψ
+    gradient(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, grad)      Σ field ∇ψ
+    second_z(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val)       Σ field ∂²_Z ψ
+
+each returning −1 or the index of the first particle it could not handle (nothing written
+for it).  Cubic splines in 2D and 3D get the unrolled fast paths (cubic2d, cubic3d).
 """
+from collections import namedtuple
+
+from . import cubic2d, cubic3d, particle_mesh
+
+KernelSet = namedtuple("KernelSet", "deposit accelerations interpolate gradient second_z")
+
+GENERIC = KernelSet(particle_mesh.deposit, particle_mesh.accelerations,
+                    particle_mesh.interpolate, particle_mesh.gather_gradient,
+                    particle_mesh.second_z)
+
+_FAST = {
+    (2, 3): KernelSet(cubic2d.deposit, cubic2d.accelerations, cubic2d.interpolate,
+                      particle_mesh.gather_gradient, particle_mesh.second_z),
+    (3, 3): KernelSet(cubic3d.deposit, cubic3d.accelerations, cubic3d.interpolate,
+                      particle_mesh.gather_gradient, particle_mesh.second_z),
+}
+
+
+def kernel_set(dim, order):
+    """The kernels for B-splines of `order` (1, 2, 3) in `dim` (1, 2, 3) dimensions."""
+    dim, order = int(dim), int(order)
+    if dim not in (1, 2, 3) or order not in (1, 2, 3):
+        raise ValueError(f"no particle-mesh kernels for dim={dim}, order={order}")
+    return _FAST.get((dim, order), GENERIC)
+
+
+def generic_kernel_set(dim, order):
+    """The generic (non-unrolled) kernels, e.g. as a reference for the fast ones."""
+    kernel_set(dim, order)  # validates
+    return GENERIC

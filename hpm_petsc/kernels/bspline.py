@@ -8,6 +8,7 @@ import numba
 import numpy as np
 
 MAX_SUPPORT = 4  # nodes touched per direction by the cubic spline
+SIXTH = 1.0 / 6.0  # the cubic weights multiply by this instead of dividing by 6
 
 
 @numba.njit(inline="always", cache=True)
@@ -24,10 +25,10 @@ def stencil(s, order, w, dw):
         omt = 1.0 - t
         t2 = t * t
         t3 = t2 * t
-        w[0] = omt * omt * omt / 6.0
-        w[1] = (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0
-        w[2] = (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0
-        w[3] = t3 / 6.0
+        w[0] = omt * omt * omt * SIXTH
+        w[1] = (3.0 * t3 - 6.0 * t2 + 4.0) * SIXTH
+        w[2] = (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) * SIXTH
+        w[3] = t3 * SIXTH
         dw[0] = -0.5 * omt * omt
         dw[1] = 1.5 * t2 - 2.0 * t
         dw[2] = -1.5 * t2 + t + 0.5
@@ -63,7 +64,9 @@ def stencil(s, order, w, dw):
 
 @numba.njit(inline="always", cache=True)
 def second_derivative_weights(s, order, d2w):
-    """∂²ψ weights (times Δ²) for order 3 (used by the buoyancy-frequency diagnostic, §3.2.3)."""
+    """∂²ψ weights (times Δ²) for orders 3, 2 (zero for order 1, whose second derivative is
+    a sum of Dirac masses at the nodes); same first node as `stencil`.  Used by the
+    buoyancy-frequency diagnostic, §3.2.3."""
     j = np.floor(s)
     t = s - j
     if order == 3:
@@ -85,3 +88,20 @@ def second_derivative_weights(s, order, d2w):
     d2w[3] = 0.0
     return int(j)
 
+
+@numba.njit(inline="always", cache=True)
+def cubic_weights(t):
+    """The 4 cubic weights of `stencil` (order 3) for t = s − floor s, as a tuple."""
+    omt = 1.0 - t
+    t2 = t * t
+    t3 = t2 * t
+    return (omt * omt * omt * SIXTH, (3.0 * t3 - 6.0 * t2 + 4.0) * SIXTH,
+            (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) * SIXTH, t3 * SIXTH)
+
+
+@numba.njit(inline="always", cache=True)
+def cubic_dweights(t):
+    """The 4 cubic derivative weights (times Δ) of `stencil` (order 3), as a tuple."""
+    omt = 1.0 - t
+    t2 = t * t
+    return (-0.5 * omt * omt, 1.5 * t2 - 2.0 * t, -1.5 * t2 + t + 0.5, 0.5 * t2)

@@ -1,36 +1,27 @@
 """Fast paths for the paper's configuration: cubic B-splines in d = 2 (the vertical slice).
 
-Same contract as particle_mesh.py (same arguments, −1 or the first bad particle).  A particle
-whose 4×4 stencil lies inside the local array without wall folding takes the unrolled path;
-any other (near a wall, or suspect) goes through the generic per-particle code, which folds
-and bounds-checks.  Measured at 241 152 particles on 128²: ~3× faster than the generic kernel.
+Same contract as particle_mesh.py (same arguments, −1 or the first bad particle; `order` is
+accepted for a uniform signature and ignored: these kernels are cubic).  A particle whose
+4×4 stencil lies inside the local array without wall folding takes the unrolled path; any
+other (near a wall, or suspect) goes through the generic per-particle code, which folds and
+bounds-checks.  The unrolled loops are compiled with FMA contraction only (never the full
+fastmath, which would assume no NaN/inf and break the checks).
 """
 import numba
 import numpy as np
 
+from .bspline import cubic_dweights as _dw
+from .bspline import cubic_weights as _w
 from .particle_mesh import _particle_stencil
 
-
-@numba.njit(inline="always", cache=True)
-def _w(t):
-    omt = 1.0 - t
-    t2 = t * t
-    t3 = t2 * t
-    return (omt * omt * omt / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-            (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0, t3 / 6.0)
-
-
-@numba.njit(inline="always", cache=True)
-def _dw(t):
-    omt = 1.0 - t
-    t2 = t * t
-    return (-0.5 * omt * omt, 1.5 * t2 - 2.0 * t, -1.5 * t2 + t + 0.5, 0.5 * t2)
+FAST = {"contract", "nsz"}  # FMA contraction; NaN/inf semantics kept
+_BIG = 1e15  # |s| below this: floor(s) is exact and the int conversion cannot overflow
 
 
 @numba.njit(inline="always", cache=True)
 def _fast_base(s, nn, per, gs, gm):
     """Local index of the first of 4 nodes, or −1 if the slow path is needed."""
-    if not (s >= -1e300 and s <= 1e300):  # NaN / inf
+    if not (s > -_BIG and s < _BIG):  # also NaN / inf
         return -1
     j = int(np.floor(s))
     first = j - 1
@@ -51,8 +42,9 @@ def _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm):
             _fast_base(sz, nnodes[1], periodic[1], gs[1], gm[1]))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=FAST)
 def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
+    """out[i] += Σ_k q_k ψ_i(X_k) (cubic, d = 2)."""
     n = X.shape[0]
     nx = gm[0]
     w = np.zeros((3, 4))
@@ -83,8 +75,8 @@ def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
     return -1
 
 
-@numba.njit(cache=True)
-def accelerations(X, field, theta, g, lo, inv_h, nnodes, periodic, gs, gm, A):
+@numba.njit(cache=True, fastmath=FAST)
+def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
     """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g ẑ  (gather (3.9) fused with the θ factor)."""
     n = X.shape[0]
     nx = gm[0]
@@ -125,8 +117,9 @@ def accelerations(X, field, theta, g, lo, inv_h, nnodes, periodic, gs, gm, A):
     return -1
 
 
-@numba.njit(cache=True)
-def interpolate(X, field, lo, inv_h, nnodes, periodic, gs, gm, val):
+@numba.njit(cache=True, fastmath=FAST)
+def interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
+    """val[k] = Σ_i field_i ψ_i(X_k) (cubic, d = 2)."""
     n = X.shape[0]
     nx = gm[0]
     w = np.zeros((3, 4))

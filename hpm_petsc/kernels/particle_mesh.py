@@ -19,7 +19,7 @@ nothing is written for that particle and the caller raises an error.
 import numba
 import numpy as np
 
-from .bspline import stencil
+from .bspline import second_derivative_weights, stencil
 
 
 @numba.njit(inline="always", cache=True)
@@ -48,6 +48,8 @@ def _particle_stencil(x, d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, l
         s = (x[a] - lo[a]) * inv_h[a]
         if not np.isfinite(s):
             return False
+        if periodic[a] != 0 and s >= nnodes[a] and s < nnodes[a] + 1.0:
+            s -= nnodes[a]  # x just below hi whose (x − lo)/Δ rounded up to the period
         if periodic[a] == 0:
             top = nnodes[a] - 1
             if s > top and s <= top * (1.0 + 1e-12):
@@ -152,6 +154,86 @@ def interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
                 for a in range(s0):
                     v += field[ob + loc[0, a]] * w[0, a] * wbc
         val[k] = v
+    return -1
+
+
+@numba.njit(cache=True)
+def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
+    """A[k, :] = −θ_k Σ_i field_i ∇ψ_i(X_k), and −g more in the last (vertical) component:
+    the gather (3.9) fused with the θ factor, for any d and order."""
+    n, d = X.shape
+    w = np.zeros((3, 4))
+    dw = np.zeros((3, 4))
+    loc = np.zeros((3, 4), dtype=np.int64)
+    s0 = order + 1
+    s1 = order + 1 if d > 1 else 1
+    s2 = order + 1 if d > 2 else 1
+    nx = gm[0]
+    nxy = gm[0] * gm[1]
+    for k in range(n):
+        if not _particle_stencil(X[k], d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, loc):
+            return k
+        g0 = 0.0
+        g1 = 0.0
+        g2 = 0.0
+        for c in range(s2):
+            oc = loc[2, c] * nxy
+            for b in range(s1):
+                ob = oc + loc[1, b] * nx
+                wbc = w[1, b] * w[2, c]
+                dbc = dw[1, b] * w[2, c]
+                bdc = w[1, b] * dw[2, c]
+                for a in range(s0):
+                    f = field[ob + loc[0, a]]
+                    g0 += f * dw[0, a] * wbc
+                    g1 += f * w[0, a] * dbc
+                    g2 += f * w[0, a] * bdc
+        th = theta[k]
+        A[k, 0] = -th * g0 * inv_h[0]
+        if d > 1:
+            A[k, 1] = -th * g1 * inv_h[1]
+        if d > 2:
+            A[k, 2] = -th * g2 * inv_h[2]
+        A[k, d - 1] -= g
+    return -1
+
+
+@numba.njit(cache=True)
+def second_z(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
+    """val[k] = Σ_i field_i ∂²ψ_i(X_k)/∂Z², Z the last direction (ω² = θ Σ π_i ∂²_Z ψ_i, §3.2.3).
+
+    Same folding at walls as the other kernels (the folded spline is even about the wall
+    node).  Order 1 gives 0: its second derivative is concentrated on the nodes."""
+    n, d = X.shape
+    w = np.zeros((3, 4))
+    dw = np.zeros((3, 4))
+    loc = np.zeros((3, 4), dtype=np.int64)
+    s0 = order + 1
+    s1 = order + 1 if d > 1 else 1
+    s2 = order + 1 if d > 2 else 1
+    nx = gm[0]
+    nxy = gm[0] * gm[1]
+    z = d - 1
+    scale = inv_h[z] * inv_h[z]
+    for k in range(n):
+        if not _particle_stencil(X[k], d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, loc):
+            return k
+        # the Z coordinate exactly as _particle_stencil computed it (same first node)
+        s = (X[k, z] - lo[z]) * inv_h[z]
+        if periodic[z] == 0:
+            top = nnodes[z] - 1
+            if s > top and s <= top * (1.0 + 1e-12):
+                s = float(top)
+        second_derivative_weights(s, order, w[z])
+        v = 0.0
+        for c in range(s2):
+            oc = loc[2, c] * nxy
+            for b in range(s1):
+                ob = oc + loc[1, b] * nx
+                wbc = w[1, b] * w[2, c]
+                for a in range(s0):
+                    v += field[ob + loc[0, a]] * w[0, a] * wbc
+        val[k] = v * scale
     return -1
 
 

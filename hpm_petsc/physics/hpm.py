@@ -14,8 +14,7 @@ correction term, written with the unsmoothed µ, gives c itself.
 """
 import numpy as np
 
-from ..kernels import cubic2d
-from ..kernels.particle_mesh import deposit, gather_gradient, interpolate
+from ..kernels import kernel_set
 from .exner import Thermo
 
 
@@ -44,9 +43,8 @@ class HPMModel:
         self.pi_smooth = grid.global_vec() if self.smoother else None   # Aπ
         self.pi_star = grid.global_vec()          # Aπ + c: the field the particles feel
         self.correction = None  # global Vec c_i, or None
-        self._grad = np.zeros((0, grid.dim))
         self._q = np.zeros(0)
-        self.fast2d = grid.dim == 2 and grid.order == 3  # the paper's slice: unrolled kernels
+        self.kernels = kernel_set(grid.dim, grid.order)  # unrolled where (d, order) has one
 
     # -- (3.8), (3.11) -------------------------------------------------------------------
     def deposit_density(self):
@@ -61,8 +59,7 @@ class HPMModel:
                 q = np.multiply(m, th, out=self._q)
                 if self.thermo.rho0T0 != 1.0:
                     q *= 1.0 / self.thermo.rho0T0
-                kernel = cubic2d.deposit if self.fast2d else deposit
-                bad = kernel(X, q, *g.kernel_args(), local.getArray())
+                bad = self.kernels.deposit(X, q, *g.kernel_args(), local.getArray())
                 off = ParticleOffGrid(bad, X[bad].copy()) if bad >= 0 else None
             g.add_local_to_global(local, self.mu_raw)  # collective: reached on every rank
             self.mu_raw.pointwiseDivide(self.mu_raw, g.gamma)
@@ -115,16 +112,8 @@ class HPMModel:
         with self.timers("gather"):
             local = g.to_local(src)
             with self.particles.fields("X", "theta", "A") as (X, th, A):
-                field = local.getArray(readonly=True)
-                if self.fast2d:
-                    bad = cubic2d.accelerations(X, field, th, self.g, g.lower, g.inv_h,
-                                                g.nnodes, g.periodic, g.gs, g.gm, A)
-                else:
-                    if self._grad.shape[0] != X.shape[0]:
-                        self._grad = np.zeros(X.shape)
-                    bad = gather_gradient(X, field, *g.kernel_args(), self._grad)
-                    np.multiply(self._grad, -th[:, None], out=A)
-                    A[:, -1] -= self.g
+                bad = self.kernels.accelerations(X, local.getArray(readonly=True), th, self.g,
+                                                 *g.kernel_args(), A)
                 if bad >= 0 and off is None:
                     off = ParticleOffGrid(bad, X[bad].copy())
         if off is not None:
@@ -140,20 +129,24 @@ class HPMModel:
         g = self.grid
         local = g.to_local(field)
         grad = np.zeros(X.shape)
-        bad = gather_gradient(X, local.getArray(readonly=True), *g.kernel_args(), grad)
+        bad = self.kernels.gradient(X, local.getArray(readonly=True), *g.kernel_args(), grad)
         if bad >= 0:
             raise ParticleOffGrid(bad, X[bad].copy())
         return grad
 
     def interpolate(self, field, X):
+        """Σ_i field_i ψ_i(X_k) for this rank's positions X (collective: ghost update)."""
+        return self._gather(self.kernels.interpolate, field, X)
+
+    def second_z(self, field, X):
+        """Σ_i field_i ∂²_Z ψ_i(X_k) (collective): ω² = θ·this is the buoyancy frequency²."""
+        return self._gather(self.kernels.second_z, field, X)
+
+    def _gather(self, kernel, field, X):
         g = self.grid
         local = g.to_local(field)
         val = np.zeros(X.shape[0])
-        if self.fast2d:
-            bad = cubic2d.interpolate(X, local.getArray(readonly=True), g.lower, g.inv_h,
-                                      g.nnodes, g.periodic, g.gs, g.gm, val)
-        else:
-            bad = interpolate(X, local.getArray(readonly=True), *g.kernel_args(), val)
+        bad = kernel(X, local.getArray(readonly=True), *g.kernel_args(), val)
         if bad >= 0:
             raise ParticleOffGrid(bad, X[bad].copy())
         return val
@@ -163,7 +156,7 @@ class HPMModel:
         """(kinetic, potential, internal) energies, summed over ranks.  Uses the current µ̃."""
         comm = self.grid.comm.tompi4py()
         with self.particles.fields("X", "V", "mass") as (X, V, m):
-            kin = 0.5 * float(np.dot(m, np.einsum("kd,kd->k", V, V)))
+            kin = 0.5 * float(np.dot(m, np.einsum("kd,kd->k", V, V)))  # all of (u, v, w)
             pot = self.g * float(np.dot(m, X[:, -1]))
         g = self.grid
         mu = g.owned(self.mu)

@@ -1,0 +1,15 @@
+# beta_plane.yaml on 8×8×16 cells (tests).
+problem: beta_plane
+grid:
+  lower: [0.0, 0.0, 0.0]
+  upper: [6.283185307179586, 6.283185307179586, 6.283185307179586]
+  cells: [8, 8, 16]
+  periodic: [true, false, false]
+  order: 3
+physics: {g: 1.0, cp: 1.0, R: 1.0, kappa: 1.0, p0: 1.0}
+rotation: {f0: 2.0, beta: 0.1}
+column: {pi_offset: 10.0, z_min: 0.25, z_start: 0.5, spacing: 0.5, per_cell: 2, z_end: 5.8904}
+anomaly: {amplitude: 0.05, sigma: 1.2}
+smoothing: {alpha: 0.7854, levels: 1, rtol: 1.0e-10}
+time: {dt: 0.02, steps: 1000}
+output: {every: 10, plots: false, progress: false}

@@ -1,0 +1,1 @@
+"""Balanced initial states shared by the scenes (after Gusto's initialisation/)."""

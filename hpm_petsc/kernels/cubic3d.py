@@ -1,0 +1,172 @@
+"""Fast paths for cubic B-splines in d = 3 (4×4×4 stencil), on the pattern of cubic2d.py.
+
+Same contract as particle_mesh.py (same arguments, −1 or the first bad particle; `order` is
+accepted for a uniform signature and ignored).  A particle whose stencil lies inside the
+local array without wall folding takes the unrolled path; any other (near a wall, outside
+the array, non-finite) goes through the generic per-particle code, which folds and
+bounds-checks.  Compiled with FMA contraction only (see cubic2d.FAST).
+"""
+import numba
+import numpy as np
+
+from .bspline import cubic_dweights as _dw
+from .bspline import cubic_weights as _w
+from .cubic2d import FAST, _fast_base
+from .particle_mesh import _particle_stencil
+
+
+@numba.njit(inline="always", cache=True)
+def _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm):
+    """Grid coordinates of particle k and the fast-path bases (−1: take the slow path)."""
+    sx = (X[k, 0] - lo[0]) * inv_h[0]
+    sy = (X[k, 1] - lo[1]) * inv_h[1]
+    sz = (X[k, 2] - lo[2]) * inv_h[2]
+    return (sx, sy, sz, _fast_base(sx, nnodes[0], periodic[0], gs[0], gm[0]),
+            _fast_base(sy, nnodes[1], periodic[1], gs[1], gm[1]),
+            _fast_base(sz, nnodes[2], periodic[2], gs[2], gm[2]))
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
+    """out[i] += Σ_k q_k ψ_i(X_k) (cubic, d = 3)."""
+    n = X.shape[0]
+    nx = gm[0]
+    nxy = gm[0] * gm[1]
+    w = np.zeros((3, 4))
+    dw = np.zeros((3, 4))
+    loc = np.zeros((3, 4), dtype=np.int64)
+    for k in range(n):
+        sx, sy, sz, bx, by, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
+        qk = q[k]
+        if bx >= 0 and by >= 0 and bz >= 0:
+            x0, x1, x2, x3 = _w(sx - np.floor(sx))
+            yw = _w(sy - np.floor(sy))
+            zw = _w(sz - np.floor(sz))
+            base = bz * nxy + by * nx + bx
+            for c in range(4):
+                qc = qk * zw[c]
+                r = base + c * nxy
+                for b in range(4):
+                    cb = qc * yw[b]
+                    out[r] += cb * x0
+                    out[r + 1] += cb * x1
+                    out[r + 2] += cb * x2
+                    out[r + 3] += cb * x3
+                    r += nx
+        else:
+            if not _particle_stencil(X[k], 3, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
+                return k
+            for c in range(4):
+                qc = qk * w[2, c]
+                oc = loc[2, c] * nxy
+                for b in range(4):
+                    cb = qc * w[1, b]
+                    row = oc + loc[1, b] * nx
+                    for a in range(4):
+                        out[row + loc[0, a]] += cb * w[0, a]
+    return -1
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
+    """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g ẑ  (cubic, d = 3)."""
+    n = X.shape[0]
+    nx = gm[0]
+    nxy = gm[0] * gm[1]
+    w = np.zeros((3, 4))
+    dw = np.zeros((3, 4))
+    loc = np.zeros((3, 4), dtype=np.int64)
+    for k in range(n):
+        sx, sy, sz, bx, by, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
+        if bx >= 0 and by >= 0 and bz >= 0:
+            tx = sx - np.floor(sx)
+            ty = sy - np.floor(sy)
+            tz = sz - np.floor(sz)
+            x0, x1, x2, x3 = _w(tx)
+            d0, d1, d2, d3 = _dw(tx)
+            yw = _w(ty)
+            yd = _dw(ty)
+            zw = _w(tz)
+            zd = _dw(tz)
+            base = bz * nxy + by * nx + bx
+            for c in range(4):
+                r = base + c * nxy
+                px = 0.0  # Σ_b ψ_b(y) Σ_a f ∂ψ_a(x)
+                py = 0.0  # Σ_b ∂ψ_b(y) Σ_a f ψ_a(x)
+                pz = 0.0  # Σ_b ψ_b(y) Σ_a f ψ_a(x)
+                for b in range(4):
+                    f0 = field[r]
+                    f1 = field[r + 1]
+                    f2 = field[r + 2]
+                    f3 = field[r + 3]
+                    sd = f0 * d0 + f1 * d1 + f2 * d2 + f3 * d3
+                    sw = f0 * x0 + f1 * x1 + f2 * x2 + f3 * x3
+                    px += yw[b] * sd
+                    py += yd[b] * sw
+                    pz += yw[b] * sw
+                    r += nx
+                gx += zw[c] * px
+                gy += zw[c] * py
+                gz += zd[c] * pz
+        else:
+            if not _particle_stencil(X[k], 3, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
+                return k
+            for c in range(4):
+                oc = loc[2, c] * nxy
+                for b in range(4):
+                    row = oc + loc[1, b] * nx
+                    wbc = w[1, b] * w[2, c]
+                    dbc = dw[1, b] * w[2, c]
+                    bdc = w[1, b] * dw[2, c]
+                    for a in range(4):
+                        f = field[row + loc[0, a]]
+                        gx += f * dw[0, a] * wbc
+                        gy += f * w[0, a] * dbc
+                        gz += f * w[0, a] * bdc
+        th = theta[k]
+        A[k, 0] = -th * gx * inv_h[0]
+        A[k, 1] = -th * gy * inv_h[1]
+        A[k, 2] = -th * gz * inv_h[2] - g
+    return -1
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
+    """val[k] = Σ_i field_i ψ_i(X_k) (cubic, d = 3)."""
+    n = X.shape[0]
+    nx = gm[0]
+    nxy = gm[0] * gm[1]
+    w = np.zeros((3, 4))
+    dw = np.zeros((3, 4))
+    loc = np.zeros((3, 4), dtype=np.int64)
+    for k in range(n):
+        sx, sy, sz, bx, by, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
+        v = 0.0
+        if bx >= 0 and by >= 0 and bz >= 0:
+            x0, x1, x2, x3 = _w(sx - np.floor(sx))
+            yw = _w(sy - np.floor(sy))
+            zw = _w(sz - np.floor(sz))
+            base = bz * nxy + by * nx + bx
+            for c in range(4):
+                r = base + c * nxy
+                p = 0.0
+                for b in range(4):
+                    p += yw[b] * (field[r] * x0 + field[r + 1] * x1 + field[r + 2] * x2
+                                  + field[r + 3] * x3)
+                    r += nx
+                v += zw[c] * p
+        else:
+            if not _particle_stencil(X[k], 3, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
+                return k
+            for c in range(4):
+                oc = loc[2, c] * nxy
+                for b in range(4):
+                    row = oc + loc[1, b] * nx
+                    wbc = w[1, b] * w[2, c]
+                    for a in range(4):
+                        v += field[row + loc[0, a]] * w[0, a] * wbc
+        val[k] = v
+    return -1

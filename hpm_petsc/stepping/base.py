@@ -1,0 +1,114 @@
+"""What every time stepper shares: failure agreement across ranks and the heating substep.
+
+Failures (a particle leaving the grid, a non-finite state) are agreed on by all ranks (an
+allreduce after each stage that can fail) and raised as SimulationError everywhere.  Only a
+numerical blow-up blames the time step; a failed smoothing solve gets its own cause.
+
+Heating (3.7) is split around the conservative step: H(Δt/2) ∘ Φ(Δt) ∘ H(Δt/2), H the θ
+update at fixed positions, θ_k += h Q(X_k, t)/π*(X_k) with π* of the last force evaluation
+(π frozen during the substep: the feedback of θ on π inside one substep, of relative size
+hQ/(πθ), is first order; the time dependence of Q is treated symmetrically).  The closing half
+of one step and the opening half of the next act at the same X and t and are applied as one
+H(Δt).  `strang` re-evaluates the force after each heating substep that changed θ (two force
+evaluations per step while heating is on); `lagged` keeps the force of the previous
+evaluation for the opening kick (one evaluation; first order in the heating term).
+"""
+import numpy as np
+from mpi4py import MPI
+
+from ..errors import SimulationError
+from ..physics.hpm import ParticleOffGrid
+from ..smoothing import SmoothingFailed
+from ..swarm import OutsideGrid
+
+CFL_CAUSE = ("time step too large for the fastest (acoustic) mode — reduce -time_dt, raise "
+             "-smoothing_alpha, or lower the column top")
+SOLVER_CAUSE = ("the smoothing KSP did not converge — check the -smooth_* options "
+                "(-smooth_ksp_monitor shows the residuals)")
+
+
+class Stepper:
+    def __init__(self, model, dt, timers, heating=None, splitting="strang"):
+        self.model = model
+        self.particles = model.particles
+        self.grid = model.grid
+        self.dt = float(dt)
+        self.timers = timers
+        self.heating = heating
+        self.splitting = splitting
+        self.stale = False    # θ changed since the last force evaluation
+        self._opened = False  # the next step's opening H(Δt/2) was applied already
+        self.comm = self.grid.comm.tompi4py()
+        self.migrated = 0  # particles sent to another rank, summed over the run
+
+    def warm_up(self):
+        """Load the compiled kernels of the step (so the first step's timing is a step's)."""
+
+    def start(self):
+        """Accelerations at t = 0 (the one force evaluation the first step reuses)."""
+        self.warm_up()
+        if self.heating is not None:
+            empty = np.zeros((0, self.grid.dim))
+            self.heating.update(np.zeros(0), empty, np.zeros(0), 0.0, 0.5 * self.heating.T)
+        self.force(0, 0.0)
+
+    def heat(self, h, t, n=0):
+        """θ_k += h Q(X_k, t)/π*(X_k)  (3.7), π* from the last force evaluation."""
+        bad = None
+        with self.timers("heat"):
+            pi_p = self.model.exner_at_particles()  # collective
+            with self.particles.fields("X", "theta") as (X, th):
+                k = self.heating.update(th, X, pi_p, h, t)
+                if k >= 0:
+                    bad = f"non-positive Exner function {pi_p[k]} at {X[k]} in the heating"
+        self.stale = True
+        self.agree(bad, n, t)
+
+    def step(self, n, t, last=False):
+        """Advance from step n (time t) to n + 1, heating split around the step."""
+        heating = self.heating is not None and (self.heating.active(t) or
+                                                self.heating.active(t + self.dt))
+        if heating and not self._opened:
+            self.heat(0.5 * self.dt, t, n)
+        if self.stale and self.splitting == "strang":
+            self.force(n, t)
+        self.stale = False
+        self.advance(n, t)
+        self._opened = False
+        if heating:
+            self.heat(0.5 * self.dt if last else self.dt, t + self.dt, n + 1)
+            self._opened = not last
+
+    def advance(self, n, t):
+        raise NotImplementedError
+
+    def refresh(self, n, t):
+        """Bring A up to date with θ for a diagnostic (strang only: the step would do the same
+        evaluation next; lagged keeps its lagged force, so its diagnostics see that one)."""
+        if self.stale and self.splitting == "strang":
+            self.force(n, t)
+            self.stale = False
+        elif self.stale:
+            self.model.deposit_density()
+
+    def migrate(self):
+        with self.timers("migrate"):
+            self.migrated += self.particles.migrate()
+
+    def force(self, n, t):
+        """model.accelerations() with every failure agreed on by all ranks."""
+        bad, cause = None, CFL_CAUSE
+        try:
+            self.model.accelerations()
+        except (ParticleOffGrid, OutsideGrid) as exc:
+            bad = f"particle {getattr(exc, 'where', '')} outside this rank's grid"
+        except SmoothingFailed as exc:  # not RuntimeError: that would catch PETSc.Error too
+            bad, cause = f"smoothing solve failed ({exc})", SOLVER_CAUSE
+        self.agree(bad, n, t, cause)
+
+    def agree(self, bad, n, t, cause=CFL_CAUSE):
+        """Collective: if any rank saw a failure, every rank raises the same SimulationError."""
+        flag = self.comm.allreduce(0 if bad is None else 1, op=MPI.SUM)
+        if flag:
+            msgs = [m for m in self.comm.allgather(None if bad is None else (bad, cause)) if m]
+            raise SimulationError(n, t, msgs[0][0], msgs[0][1])

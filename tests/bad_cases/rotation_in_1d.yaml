@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+rotation: {f0: 1.0}

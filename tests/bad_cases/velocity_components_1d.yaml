@@ -1,0 +1,2 @@
+problem: hydrostatic_column
+grid: {velocity_components: 3}
