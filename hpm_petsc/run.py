@@ -91,6 +91,12 @@ class Run:
         self.grid.destroy()
 
 
+def peak_memory_mb():
+    """This process's peak resident memory (MB)."""
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def energy_scale(run, e0):
     """Scale of energy_rel_error_max: the perturbation's energy E(0) − E_balanced when the case
     is perturbed, else |E(0)| (a resting state)."""
@@ -207,6 +213,7 @@ def run_case(case, outdir, comm, say=print, help_only=False):
         summary["probes"] = probes.summary(run, {k: np.array(v) for k, v in probe_all.items()})
     if run.model.smoother is not None:
         summary["smoother_iterations_last"] = run.model.smoother.last_iterations
+    summary["peak_memory_mb_per_rank"] = mpi.allgather(peak_memory_mb())
     if mpi.rank == 0:
         with open(outdir / "summary.json", "w") as fh:
             json.dump(summary, fh, indent=2)

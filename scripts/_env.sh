@@ -42,6 +42,13 @@ hpm_setup() {
   /usr/bin/python3 -m venv --system-site-packages "$HPM_VENV"
   "$HPM_VENV/bin/python" -m pip install -q --disable-pip-version-check \
       -c "$HPM_ROOT/constraints.txt" -e "$HPM_ROOT[test]"
+  # Debian's petsc4py.pth builds its sys.path entry from PETSC_DIR when the interpreter
+  # starts (too late to set it in Python): a plain path line makes the activated venv,
+  # pytest and the hpm-petsc entry point import petsc4py with nothing exported
+  if [ -d "$PETSC_DIR/lib/python3/dist-packages/petsc4py" ]; then
+    "$HPM_VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])' \
+      | { read -r site; echo "$PETSC_DIR/lib/python3/dist-packages" > "$site/hpm_petsc_petsc_dir.pth"; }
+  fi
   # numpy must still be Debian's (petsc4py is compiled against it)
   "$HPM_VENV/bin/python" -c "import numpy, petsc4py; petsc4py.init([]); from petsc4py import PETSc; import numba, pydantic" \
       || { echo "hpm_petsc: environment check failed" >&2; exit 2; }
