@@ -27,8 +27,10 @@ SCALE = ["-grid_cells", "[64, 64, 72]", "-column_z_end", "6.107", "-time_steps",
          "-output_field_times", "[]", "-output_plots", "false"]
 
 
-def run(name, extra, np_):
+def run(name, extra, np_, reuse=False):
     out = ROOT / "output" / "bench_rotating" / name
+    if reuse and (out / "summary.json").exists():
+        return summarize(json.loads((out / "summary.json").read_text()))
     cmd = ["mpiexec", "-n", str(np_), sys.executable, "-m", "hpm_petsc", str(CASE),
            "-output_dir", str(out), "-output_progress", "false", *extra]
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
@@ -37,7 +39,10 @@ def run(name, extra, np_):
     res = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=str(ROOT))
     if res.returncode != 0:
         raise SystemExit(f"{name} failed: {res.stderr.strip()}")
-    s = json.loads((out / "summary.json").read_text())
+    return summarize(json.loads((out / "summary.json").read_text()))
+
+
+def summarize(s):
     steps = max(s["steps"], 1)
     return dict(particles=s["particles"], steps=s["steps"], wall_time_s=s["wall_time_s"],
                 ms_per_step=1e3 * s["time_per_step_s"],
@@ -56,10 +61,11 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--np", type=int, default=2)
     ap.add_argument("--skip-scale", action="store_true")
+    ap.add_argument("--reuse", action="store_true", help="read runs whose summary.json exists")
     args = ap.parse_args()
-    results = {name: run(name, extra, args.np) for name, extra in RUNS.items()}
+    results = {name: run(name, extra, args.np, args.reuse) for name, extra in RUNS.items()}
     if not args.skip_scale:
-        results["scale_2M"] = run("scale_2M", SCALE, args.np)
+        results["scale_2M"] = run("scale_2M", SCALE, args.np, args.reuse)
     r = results
     print(f"{'run':10s} {'particles':>10s} {'steps':>6s} {'wall s':>8s} {'ms/step':>8s} "
           f"{'E_kin ret':>10s} {'E_ag ret':>10s} {'peak MB/rank':>14s}")
