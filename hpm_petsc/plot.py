@@ -42,14 +42,37 @@ def energy_figure(outdir):
     a2.plot(d["time"], d["total"] - d["total"][0])
     a2.set_ylabel("E(t) − E(0)")
     a2.set_xlabel("t")
+    return _save(fig, plt, outdir / "kinetic_energy.png")
+
+
+def _axis(f, a):
+    lo, hi, n = f["lower"][a], f["upper"][a], int(f["nodes"][a])
+    return lo + (hi - lo) * np.arange(n) / (n if f["periodic"][a] else n - 1)
+
+
+def _panel(fig, ax, a1, a2, theta_prime, q1, q2, stride, labels, title):
+    """θ′ (colour, symmetric range ignoring the wall rows) with velocity arrows (q1, q2)."""
+    inner = np.abs(theta_prime[2:-2]) if theta_prime.shape[0] > 8 else np.abs(theta_prime)
+    vmax = float(np.percentile(inner, 99.5)) or 1.0
+    pc = ax.pcolormesh(a1, a2, theta_prime, cmap="RdBu_r", vmin=-vmax, vmax=vmax,
+                       shading="auto")
+    fig.colorbar(pc, ax=ax, label="θ′")
+    ax.quiver(a1[::stride], a2[::stride], q1[::stride, ::stride], q2[::stride, ::stride])
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.set_title(title)
+    ax.set_aspect("equal")
+
+
+def _save(fig, plt, path):
     fig.tight_layout()
-    path = outdir / "kinetic_energy.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
 def circulation_figures(outdir, stride=None):
+    """2D runs: Fig. 3.1 at each saved time; 3D runs: cut_figures."""
     from .io.fields import read_fields
     f = read_fields(outdir / "fields.h5")
     if len(f["nodes"]) == 3:
@@ -57,37 +80,17 @@ def circulation_figures(outdir, stride=None):
     if len(f["nodes"]) != 2:
         return []
     nx, nz = (int(n) for n in f["nodes"])
-    lo, hi = f["lower"], f["upper"]
-    x = lo[0] + (hi[0] - lo[0]) * np.arange(nx) / (nx if f["periodic"][0] else nx - 1)
-    z = np.linspace(lo[1], hi[1], nz)
+    x, z = _axis(f, 0), _axis(f, 1)
     plt = _plt()
-    paths = []
     stride = stride or max(nx // 32, 1)
+    paths = []
     for k, t in enumerate(f["time"]):
-        u = f["u"][k].reshape(nz, nx)
-        w = f["w"][k].reshape(nz, nx)
-        th = f["theta_prime"][k].reshape(nz, nx)
+        u, w, th = (f[c][k].reshape(nz, nx) for c in ("u", "w", "theta_prime"))
         fig, ax = plt.subplots(figsize=(7, 6))
-        inner = np.abs(th[2:-2]) if th.shape[0] > 8 else np.abs(th)   # walls excluded
-        vmax = float(np.percentile(inner, 99.5)) or 1.0
-        pc = ax.pcolormesh(x, z, th, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="auto")
-        fig.colorbar(pc, ax=ax, label="θ′")
-        ax.quiver(x[::stride], z[::stride], u[::stride, ::stride], w[::stride, ::stride])
-        ax.set_xlabel("x")
-        ax.set_ylabel("z")
-        ax.set_title(f"velocity at grid points, t = {t:g} (cf. Fig. 3.1)")
-        ax.set_aspect("equal")
-        fig.tight_layout()
-        path = outdir / f"circulation_t{t:g}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        _panel(fig, ax, x, z, th, u, w, stride, ("x", "z"),
+               f"velocity at grid points, t = {t:g} (cf. Fig. 3.1)")
+        paths.append(_save(fig, plt, outdir / f"circulation_t{t:g}.png"))
     return paths
-
-
-def _axis(f, a):
-    lo, hi, n = f["lower"][a], f["upper"][a], int(f["nodes"][a])
-    return lo + (hi - lo) * np.arange(n) / (n if f["periodic"][a] else n - 1)
 
 
 def cut_figures(outdir, f):
@@ -96,33 +99,17 @@ def cut_figures(outdir, f):
     nx, ny, nz = (int(n) for n in f["nodes"])
     x, y, z = (_axis(f, a) for a in range(3))
     plt = _plt()
+    stride = max(nx // 16, 1)
     paths = []
-    st = max(nx // 16, 1)
     for k, t in enumerate(f["time"]):
-        th = f["theta_prime"][k].reshape(nz, ny, nx)
-        u, v, w = (f[c][k].reshape(nz, ny, nx) for c in ("u", "v", "w"))
+        th, u, v, w = (f[c][k].reshape(nz, ny, nx) for c in ("theta_prime", "u", "v", "w"))
         fig, (ah, av) = plt.subplots(1, 2, figsize=(12, 5.5))
         iz, iy = nz // 2, ny // 2
-        for ax, field, a1, a2, q1, q2, lab in (
-                (ah, th[iz], x, y, u[iz], v[iz], f"z = {z[iz]:.3g}"),
-                (av, th[:, iy, :], x, z, u[:, iy, :], w[:, iy, :], f"y = {y[iy]:.3g}")):
-            inner = np.abs(field[2:-2]) if field.shape[0] > 8 else np.abs(field)
-            vmax = float(np.percentile(inner, 99.5)) or 1.0
-            pc = ax.pcolormesh(a1, a2, field, cmap="RdBu_r", vmin=-vmax, vmax=vmax,
-                               shading="auto")
-            fig.colorbar(pc, ax=ax, label="θ′")
-            ax.quiver(a1[::st], a2[::st], q1[::st, ::st], q2[::st, ::st])
-            ax.set_title(f"t = {t:g}, cut at {lab}")
-            ax.set_aspect("equal")
-        ah.set_xlabel("x")
-        ah.set_ylabel("y")
-        av.set_xlabel("x")
-        av.set_ylabel("z")
-        fig.tight_layout()
-        path = outdir / f"circulation_t{t:g}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        _panel(fig, ah, x, y, th[iz], u[iz], v[iz], stride, ("x", "y"),
+               f"t = {t:g}, cut at z = {z[iz]:.3g}")
+        _panel(fig, av, x, z, th[:, iy, :], u[:, iy, :], w[:, iy, :], stride, ("x", "z"),
+               f"t = {t:g}, cut at y = {y[iy]:.3g}")
+        paths.append(_save(fig, plt, outdir / f"circulation_t{t:g}.png"))
     return paths
 
 

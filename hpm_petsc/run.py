@@ -143,12 +143,10 @@ def run_case(case, outdir, comm, say=print, help_only=False):
     rows = [first]
     e0 = first["total"]
     scale = energy_scale(run, e0)
-    probe_rows = {"time": [0.0]}
-    probe_all = {"time": [0.0]}
+    probe_series = {"time": [0.0]}  # every step, all of the run (rows past `written` go to
+    written = 0                      # diagnostics.h5 at the next record)
     if probes:
-        for k, v in probes.row(run).items():
-            probe_rows[k] = [v]
-            probe_all[k] = [v]
+        probe_series.update({k: [v] for k, v in probes.row(run).items()})
     t = 0.0
     n = 0
     progress_every = max(steps // 10, 1)
@@ -162,11 +160,9 @@ def run_case(case, outdir, comm, say=print, help_only=False):
                     with timers("output"):
                         fields.maybe_write(t)
                 if probes:
-                    probe_rows["time"].append(t)
-                    probe_all["time"].append(t)
+                    probe_series["time"].append(t)
                     for k, v in probes.row(run).items():
-                        probe_rows[k].append(v)
-                        probe_all[k].append(v)
+                        probe_series[k].append(v)
                 if (n + 1) % every == 0 or n + 1 == steps:
                     row = run.record(n + 1, t)
                     if not np.isfinite(row["total"]):
@@ -175,9 +171,10 @@ def run_case(case, outdir, comm, say=print, help_only=False):
                     diag.append(row)
                     rows.append(row)
                     if probes:
-                        diag.append_probes(probe_rows["time"],
-                                           {k: np.array(probe_rows[k]) for k in Probes.per_step})
-                        probe_rows = {k: [] for k in probe_rows}
+                        diag.append_probes(probe_series["time"][written:],
+                                           {k: np.array(probe_series[k][written:])
+                                            for k in Probes.per_step})
+                        written = len(probe_series["time"])
                 if case.output.progress and (n + 1) % progress_every == 0 and \
                         time.perf_counter() - t_start > 5.0:
                     say(f"  step {n + 1}/{steps}  t = {t:.4g}  E_kin = {rows[-1]['kinetic']:.4e}  "
@@ -210,7 +207,7 @@ def run_case(case, outdir, comm, say=print, help_only=False):
         summary.update(d.summary(run, series))
     summary.update(run.scene.summarize(run, series))
     if probes:
-        summary["probes"] = probes.summary(run, {k: np.array(v) for k, v in probe_all.items()})
+        summary["probes"] = probes.summary(run, {k: np.array(v) for k, v in probe_series.items()})
     if run.model.smoother is not None:
         summary["smoother_iterations_last"] = run.model.smoother.last_iterations
     summary["peak_memory_mb_per_rank"] = mpi.allgather(peak_memory_mb())

@@ -51,31 +51,22 @@ class Rotation:
             return push.beta_drift(X, V, self.dt, self.f0, self.beta, self.y0, lo, hi, periodic)
         return push.gyrate_drift(X, V, self.dt, self.f0, lo, hi, periodic, vmap)
 
-    def balance_matrix(self, X):
-        """B (n, 2, 2): the horizontal velocity the discrete step holds still against a
-        horizontal force a is B a (see the module docstring)."""
+    def balanced_velocity(self, X, A):
+        """(u_g, v_g) (n, 2) that the discrete scheme holds still against the gather A (n, d):
+        u_g = c_u a_y, v_g = −c_v a_x (see the module docstring; B is anti-diagonal)."""
         f = self.f_at(X)
         h = self.dt
-        B = np.zeros((X.shape[0], 2, 2))
-        if not self.split:
-            inv = np.tan(0.5 * f * h) * (2.0 / h)
-            inv = np.where(inv != 0.0, 1.0 / np.where(inv != 0.0, inv, 1.0), 0.0)
-            B[:, 0, 1] = inv
-            B[:, 1, 0] = -inv
-            return B
-        # (I − M)⁻¹ (Δt/2)(I + M) in closed form, a = fΔt/2: [[0, 1/f], [−(1 − a²)/f, 0]]
-        inv = np.where(f != 0.0, 1.0 / np.where(f != 0.0, f, 1.0), 0.0)
-        B[:, 0, 1] = inv
-        B[:, 1, 0] = -(1.0 - (0.5 * f * h) ** 2) * inv
-        return B
-
-    def balanced_velocity(self, X, A):
-        """(u_g, v_g) (n, 2) that the discrete scheme balances against the gather A (n, d)."""
-        a = np.zeros((X.shape[0], 2))
-        a[:, 0] = A[:, 0]
+        if self.split:  # (I − M)⁻¹ (Δt/2)(I + M), a = fΔt/2: [[0, 1/f], [−(1 − a²)/f, 0]]
+            cu = np.divide(1.0, f, out=np.zeros_like(f), where=f != 0.0)
+            cv = (1.0 - (0.5 * f * h) ** 2) * cu
+        else:           # Scovel: 1/f_eff, f_eff = (2/Δt) tan(fΔt/2)
+            f_eff = (2.0 / h) * np.tan(0.5 * f * h)
+            cu = cv = np.divide(1.0, f_eff, out=np.zeros_like(f), where=f_eff != 0.0)
+        ug = np.zeros((X.shape[0], 2))
         if self.dim == 3:
-            a[:, 1] = A[:, 1]
-        return np.einsum("kij,kj->ki", self.balance_matrix(X), a)
+            ug[:, 0] = cu * A[:, 1]
+        ug[:, 1] = -cv * A[:, 0]
+        return ug
 
 
 def make_rotation(case, grid):
