@@ -2,6 +2,8 @@
 diagnostics of §3.2.3, and the rotating scenes at small sizes.  In-process runs on
 PETSc.COMM_WORLD: in the mpiexec passes of scripts/test the same assertions hold at 2 and 3
 ranks."""
+import json
+
 import numpy as np
 import pytest
 from conftest import PETSc, load
@@ -172,3 +174,29 @@ def test_ranks_agree_with_rotation(shared_tmp, case_file, kw, migrates):
     s = _parallel_vs_serial(shared_tmp, case_file, smoothing_rtol=1e-14, **kw)
     if PETSc.COMM_WORLD.getSize() > 1 and migrates:
         assert s["migrated_particles"] > 0
+
+
+@pytest.mark.serial
+def test_decomposition_in_two_directions_agrees(tmp_path):
+    """Acceptance 4: the 3D f-plane run decomposed 2×2×1 (4 ranks, two horizontal
+    directions) and 3×1×1 (3 ranks, split in x rather than the default z) agrees with one
+    rank to 1e-10 relative while particles migrate; count, gids and exact mass conserved."""
+    from conftest import CASES, run_cli
+    opts = ["-inertial_u0", "0.5", "-inertial_v0", "0.3", "-perturbation_kind", "velocity",
+            "-perturbation_amplitude", "0.2", "-time_steps", "200", "-smoothing_rtol", "1e-14",
+            "-output_plots", "false", "-output_progress", "false"]
+    case = CASES / "inertial_oscillation_small.yaml"
+    ref = run_cli(case, *opts, "-output_dir", tmp_path / "n1")
+    assert ref.returncode == 0, ref.stderr
+    a = read_particles(tmp_path / "n1" / "particles_final.h5")
+    for n, procs in ((4, (2, 2, 1)), (3, (3, 1, 1))):
+        out = tmp_path / f"n{n}"
+        res = run_cli(case, *opts, "-output_dir", out, "-da_processors_x", procs[0],
+                      "-da_processors_y", procs[1], "-da_processors_z", procs[2], np=n)
+        assert res.returncode == 0, res.stderr
+        b = read_particles(out / "particles_final.h5")
+        s = json.loads((out / "summary.json").read_text())
+        assert s["migrated_particles"] > 0 and s["mass_final"] == s["mass_initial"]
+        assert np.array_equal(a["gid"], b["gid"])
+        for key in ("X", "V", "theta"):
+            assert np.abs(a[key] - b[key]).max() <= 1e-10 * np.abs(a[key]).max(), (n, key)
