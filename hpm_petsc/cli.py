@@ -2,17 +2,21 @@
 
 Every case leaf is a PETSc option named after its YAML path (see -help).  Bad input exits
 with status 2 and one line; a blow-up exits with status 3 and one line; output written before
-the failure is kept.
+the failure is kept.  `-restart FILE` continues a run from its checkpoint.h5 (the case file is
+given as before; time.steps is the total); SIGTERM/SIGINT end a run after the current step
+with a checkpoint, one line saying how to resume, and status 4.
 """
 import os
 import pathlib
 import sys
 import time
 
-from .errors import EXIT_BAD_INPUT, EXIT_BLOW_UP, CaseError, SimulationError
+from .errors import (EXIT_BAD_INPUT, EXIT_BLOW_UP, EXIT_INTERRUPTED, CaseError,
+                     Interrupted, SimulationError)
 from .petsc_env import init_petsc
 
-USAGE = "usage: python -m hpm_petsc CASE.yaml [-section_key value ...] [PETSc options]"
+USAGE = ("usage: python -m hpm_petsc CASE.yaml [-section_key value ...] [-restart CHECKPOINT] "
+         "[PETSc options]")
 
 
 def _argv_options(argv):
@@ -68,8 +72,14 @@ def main(argv=None):
     if case_path is None:
         say(USAGE, err=not want_help)
         return 0 if want_help else EXIT_BAD_INPUT
+    from .smoothing import SmoothingFailed
     try:
         return _run(case_path, opts, comm, say, want_help)
+    except SmoothingFailed as exc:  # during set-up (in the time loop it is a SimulationError)
+        say(f"hpm_petsc: error: command line: -smooth_*: the smoothing solve did not converge "
+            f"while setting up ({exc}); check the -smooth_* options and smoothing.rtol",
+            err=True)
+        return EXIT_BAD_INPUT
     except CaseError as exc:
         if exc.source is None and case_path:
             exc = CaseError(case_path, exc.key, exc.message)
@@ -78,6 +88,9 @@ def main(argv=None):
     except SimulationError as exc:
         say(f"hpm_petsc: {exc}", err=True)
         return EXIT_BLOW_UP
+    except Interrupted as exc:
+        say(f"hpm_petsc: {exc}", err=True)
+        return EXIT_INTERRUPTED
     except PETSc.Error as exc:  # e.g. an unknown -smooth_ksp_type: collective, all ranks
         say(f"hpm_petsc: error: PETSc options: PETSc rejected the set-up (error {exc.ierr}): "
             f"an invalid PETSc option value, or more MPI ranks than the grid can be split "
@@ -97,8 +110,28 @@ def main(argv=None):
 def _run(case_path, opts, comm, say, want_help):
     from .config.loader import help_lines, load_case
     opts = {k: v for k, v in opts.items() if k != "help"}
+    restart = opts.pop("restart", None)
+    if restart is not None:
+        from petsc4py import PETSc
+        PETSc.Options().hasName("restart")  # ours: marks the option used
+    from petsc4py import PETSc
+
+    from .config.loader import leaves, option_name
+    from .config.options import check_unused, mark_used, refuse_grid_options
+    refuse_grid_options(opts)
     case = load_case(case_path, opts)
+    mark_used(PETSc, [option_name(p) for p, _ in leaves(type(case))])
     name = pathlib.Path(case_path).stem
+    checkpoint = None
+    if restart is not None and not want_help:
+        from .config.hpm_schema import HPMCase
+        if restart == "":
+            raise CaseError("command line", "-restart", "needs a checkpoint file")
+        if not isinstance(case, HPMCase):
+            raise CaseError("command line", "-restart", f"a '{case.problem}' case has no "
+                            "checkpoints (HPM cases only)")
+        from .io.checkpoint import open_checkpoint
+        checkpoint = open_checkpoint(restart, case, comm)  # CaseError naming the file
     if want_help:
         for line in help_lines(case):
             say(line)
@@ -121,11 +154,14 @@ def _run(case_path, opts, comm, say, want_help):
     if isinstance(case, HPMCase):
         from .run import run_case
         say(f"hpm_petsc: {name} ({case.problem}, d = {len(case.grid.cells)}, "
-            f"{case.time.steps} steps of {case.time.dt}) on {comm.getSize()} rank(s)")
-        run_case(case, outdir, comm, say=say, help_only=want_help)
+            f"{case.time.steps} steps of {case.time.dt}) on {comm.getSize()} rank(s)"
+            + (f", resuming at step {checkpoint.step} from {restart}" if checkpoint else ""))
+        run_case(case, outdir, comm, say=say, help_only=want_help, restart=checkpoint,
+                 after_setup=None if want_help else (lambda: check_unused(PETSc, comm)))
     else:
         if want_help:
             return 0
+        check_unused(PETSc, comm)
         _run_adiabatic(case, outdir, comm, t0)
     if want_help:
         return 0

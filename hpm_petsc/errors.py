@@ -1,13 +1,18 @@
-"""The two ways a run ends early.
+"""The ways a run ends early.
 
-CaseError        bad input (case file or option): one line, exit status 2.
+CaseError        bad input (case file, option, or a -restart checkpoint that is damaged or of
+                 another case): one line, exit status 2.
 SimulationError  a blow-up detected during time stepping: one line naming the step and the
                  likely cause, exit status 3; the output written so far is kept and closed
                  (diagnostics.h5, fields.h5, summary.json with "status": "blow-up").
+Interrupted      SIGTERM or SIGINT: the step in progress is finished, a checkpoint and the
+                 output so far are written (summary.json with "status": "interrupted"), one
+                 line says how to resume (-restart DIR/checkpoint.h5), exit status 4.
 """
 
 EXIT_BAD_INPUT = 2
 EXIT_BLOW_UP = 3
+EXIT_INTERRUPTED = 4
 
 
 class CaseError(Exception):
@@ -30,3 +35,17 @@ class SimulationError(Exception):
         self.time = time
         self.cause = cause
         super().__init__(f"blow-up at step {step} (t = {time:.6g}): {message}; likely cause: {cause}")
+
+
+class Interrupted(Exception):
+    """The run stopped on a signal after `step` of `steps`, with a checkpoint at `checkpoint`.
+    str() is the one line telling how to resume."""
+
+    def __init__(self, step, steps, time, signame, checkpoint):
+        self.step = step
+        self.steps = steps
+        self.time = time
+        self.signame = signame
+        self.checkpoint = checkpoint
+        super().__init__(f"interrupted by {signame} after step {step} of {steps} (t = {time:.6g}); "
+                         f"to resume, run the same command with -restart {checkpoint}")

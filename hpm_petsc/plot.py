@@ -114,10 +114,15 @@ def cut_figures(outdir, f):
 
 
 def make_plots(outdir):
+    """The figures of a run (quietly: a blown-up run's NaN fields must not print warnings
+    before its one-line message)."""
+    import warnings
     outdir = pathlib.Path(outdir)
-    paths = [energy_figure(outdir)]
-    if (outdir / "fields.h5").exists():
-        paths += circulation_figures(outdir)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        paths = [energy_figure(outdir)]
+        if (outdir / "fields.h5").exists():
+            paths += circulation_figures(outdir)
     return paths
 
 

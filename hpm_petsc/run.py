@@ -2,19 +2,25 @@
 
 Physics lives in physics/, kernels in kernels/, PETSc plumbing in grid.py and swarm.py, the
 experiments in scenes/ (looked up by the case's `problem`; none is named here).  This module
-wires them together and owns the time loop and the output files.
+wires them together and owns the time loop and the output files, checkpoints and restarts
+(io/checkpoint.py), SIGTERM/SIGINT (finish the step, checkpoint, exit status 4) and progress.
 """
 import json
+import os
+import signal
+import sys
 import time
 
 import numpy as np
+from mpi4py import MPI
 
 from .diagnostics.balance import GeostrophicBalance, HydrostaticBalance
 from .diagnostics.buoyancy import Probes
 from .diagnostics.core import Energy, Mass, MaxSpeed
-from .errors import SimulationError
+from .errors import Interrupted, SimulationError
 from .grid import Grid
 from .initialisation.hydrostatic import Background, perturb
+from .io.checkpoint import NAME as CHECKPOINT, continue_series, write_checkpoint
 from .io.diagnostics import DiagnosticsFile
 from .io.fields import FieldWriter
 from .io.state import write_particles
@@ -106,19 +112,162 @@ def energy_scale(run, e0):
     return scale
 
 
-def run_case(case, outdir, comm, say=print, help_only=False):
-    """Run an HPM case (any scene); write outputs in outdir; return the summary dict."""
+class StopRequests:
+    """SIGTERM / SIGINT during a run: the handler only notes the signal; every rank learns of
+    it at the agreement after each step (an allreduce), so all ranks stop after the same step
+    even when the signal reached only some of them.  The same signal a second time acts as if
+    there were no handler (a second Ctrl-C ends the process at once)."""
+
+    SIGNALS = ("SIGTERM", "SIGINT")
+
+    def __init__(self, mpi):
+        self.mpi = mpi
+        self.got = 0
+        self._previous = {}
+
+    def _handle(self, signum, frame):
+        if self.got == signum:
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
+        self.got = self.got or signum
+
+    def __enter__(self):
+        for name in self.SIGNALS:
+            sig = getattr(signal, name)
+            try:
+                self._previous[sig] = signal.signal(sig, self._handle)
+            except ValueError:  # not the main thread: signals keep their handlers
+                pass
+        return self
+
+    def __exit__(self, *exc):
+        for sig, previous in self._previous.items():
+            signal.signal(sig, previous if previous is not None else signal.SIG_DFL)
+        self._previous = {}
+        return False
+
+    def agreed(self):
+        """Collective: the signal some rank received (0: none)."""
+        return self.mpi.allreduce(self.got, op=MPI.MAX)
+
+
+# MPI launchers give each rank a pseudo-terminal of its own, whatever mpiexec writes to
+LAUNCHER_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK")
+
+
+def stdout_is_terminal(stream=None):
+    """True when the stream reaches a terminal; under an MPI launcher the launcher's own
+    stdout decides (Linux /proc; otherwise False)."""
+    stream = stream or sys.stdout
+    try:
+        if not stream.isatty():
+            return False
+    except (AttributeError, ValueError):
+        return False
+    if any(k in os.environ for k in LAUNCHER_VARIABLES):
+        try:
+            target = os.readlink(f"/proc/{os.getppid()}/fd/1")
+        except OSError:
+            return False
+        return target.startswith(("/dev/pts/", "/dev/tty"))
+    return True
+
+
+def _clock(seconds):
+    if not np.isfinite(seconds):
+        return "?"
+    s = int(round(seconds))
+    if s >= 3600:
+        return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+    return f"{s // 60}:{s % 60:02d}"
+
+
+class Progress:
+    """Progress of the time loop on rank 0.  output.progress null: on a terminal one line
+    rewritten with '\\r' (step/total, t, elapsed, ETA) at most twice a second, ended by a
+    newline; otherwise quiet.  true: a plain line every 10 % of a run longer than 5 s.
+    false: nothing."""
+
+    INTERVAL = 0.5  # s between live updates (and before the first)
+
+    def __init__(self, setting, rank, steps, first, say, t_start, stream=None):
+        self.stream = stream or sys.stdout
+        if rank != 0 or setting is False:
+            self.mode = None
+        elif setting is True:
+            self.mode = "lines"
+        else:
+            self.mode = "live" if stdout_is_terminal(self.stream) else None
+        self.steps, self.first, self.say, self.t_start = steps, first, say, t_start
+        self.every = max(steps // 10, 1)
+        self.t_loop = time.perf_counter()
+        self.shown = None  # time of the last live update
+        self.width = 0
+
+    def update(self, n, t, rows):
+        if self.mode is None:
+            return
+        now = time.perf_counter()
+        if self.mode == "lines":
+            if n % self.every == 0 and now - self.t_start > 5.0:
+                kin = f"  E_kin = {rows[-1]['kinetic']:.4e}" if rows else ""
+                self.say(f"  step {n}/{self.steps}  t = {t:.4g}{kin}  {now - self.t_start:.1f} s")
+            return
+        if now - (self.shown if self.shown is not None else self.t_loop) >= self.INTERVAL:
+            self._draw(n, t, now)
+
+    def _draw(self, n, t, now):
+        elapsed = now - self.t_loop
+        done = n - self.first
+        eta = elapsed / done * (self.steps - n) if done > 0 else float("nan")
+        text = (f"  step {n}/{self.steps} ({100.0 * n / self.steps:3.0f} %)  t = {t:.4g}  "
+                f"elapsed {_clock(elapsed)}  ETA {_clock(eta)}")
+        self.stream.write("\r" + text + " " * max(self.width - len(text), 0))
+        self.stream.flush()
+        self.width = len(text)
+        self.shown = now
+
+    def finish(self, n, t):
+        """End the live line (if one was shown) with the final state and a newline."""
+        if self.mode == "live" and self.shown is not None:
+            self._draw(n, t, time.perf_counter())
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = None
+
+
+def _keep_earlier_fields(outdir, step, mpi):
+    """A resumed run writes a new fields.h5 (the times after its checkpoint): keep the one the
+    run before it wrote as fields_before_step<N>.h5."""
+    if mpi.rank == 0:
+        old = outdir / "fields.h5"
+        if old.exists():
+            os.replace(old, outdir / f"fields_before_step{step}.h5")
+    mpi.Barrier()
+
+
+def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after_setup=None):
+    """Run an HPM case (any scene); write outputs in outdir; return the summary dict.
+
+    restart: an io.checkpoint.Checkpoint (open_checkpoint, validated against the case) to
+    continue from.  checkpoint.h5 is written every output.checkpoint_every steps and when
+    SIGTERM/SIGINT stops the run (then Interrupted is raised after the output is written)."""
     timers = Timers()
     mpi = comm.tompi4py()
     t_start = time.perf_counter()
     with stage("setup"):
         run = Run(case, comm, timers)
-        run.stepper.start()
+        run.stepper.start(force=restart is None)  # a restart restores the accelerations
+        if after_setup is not None:  # e.g. the unknown-option check, before anything is written
+            after_setup()
     if help_only:
         run.destroy()
         return None
     dt, steps, every = case.time.dt, case.time.steps, case.output.every
+    ck_every, ck_path = case.output.checkpoint_every, outdir / CHECKPOINT
     probes = run.probes
+    probe_names = Probes.per_step if probes else ()
     diag = DiagnosticsFile(outdir / "diagnostics.h5", run.series_names, comm,
                            probes=probes.n if probes else 0,
                            probe_names=Probes.per_step,
@@ -131,96 +280,182 @@ def run_case(case, outdir, comm, say=print, help_only=False):
                    petsc_version=petsc_version(), status="running")
     fields = None
     if case.output.field_times:
+        if restart is not None:
+            _keep_earlier_fields(outdir, restart.step, mpi)
         fields = FieldWriter(outdir / "fields.h5", run.grid, run.particles,
                              case.output.field_times, dt)
-        fields.snapshot_theta0()
-        fields.maybe_write(0.0)
-    with timers("output"):
-        write_particles(str(outdir / "particles_initial.h5"), run.particles, 0.0, 0)
-    first = run.record(0, 0.0)
-    mass0 = run.exact_total_mass()
-    diag.append(first)
-    rows = [first]
-    e0 = first["total"]
-    scale = energy_scale(run, e0)
-    probe_series = {"time": [0.0]}  # every step, all of the run (rows past `written` go to
-    written = 0                      # diagnostics.h5 at the next record)
-    if probes:
-        probe_series.update({k: [v] for k, v in probes.row(run).items()})
-    t = 0.0
-    n = 0
-    progress_every = max(steps // 10, 1)
-    t_loop = time.perf_counter()
-    try:
-        with stage("timestepping"):
-            for n in range(steps):
-                run.stepper.step(n, t, last=(n + 1 == steps))
-                t = (n + 1) * dt
-                if fields is not None:
-                    with timers("output"):
-                        fields.maybe_write(t)
-                if probes:
-                    probe_series["time"].append(t)
-                    for k, v in probes.row(run).items():
-                        probe_series[k].append(v)
-                if (n + 1) % every == 0 or n + 1 == steps:
-                    row = run.record(n + 1, t)
-                    if not np.isfinite(row["total"]):
-                        raise SimulationError(n + 1, t, "non-finite energy",
-                                              "time step too large (acoustic CFL)")
-                    diag.append(row)
-                    rows.append(row)
-                    if probes:
-                        diag.append_probes(probe_series["time"][written:],
-                                           {k: np.array(probe_series[k][written:])
-                                            for k in Probes.per_step})
-                        written = len(probe_series["time"])
-                if case.output.progress and (n + 1) % progress_every == 0 and \
-                        time.perf_counter() - t_start > 5.0:
-                    say(f"  step {n + 1}/{steps}  t = {t:.4g}  E_kin = {rows[-1]['kinetic']:.4e}  "
-                        f"{time.perf_counter() - t_start:.1f} s")
-        summary["status"] = "ok"
-        failure = None
-    except SimulationError as exc:
-        summary["status"] = "blow-up"
-        summary["error"] = str(exc)
-        failure = exc
-    loop_time = time.perf_counter() - t_loop
-    steps_done = n + 1 if failure is None else failure.step - 1
-    with stage("output"), timers("output"):
-        diag.set_attrs(status=summary["status"], steps_done=steps_done)
-        diag.close()
+        fields.snapshot_theta0()  # θ(0) of the initial state (a restart builds it too)
+        if restart is None:
+            fields.maybe_write(0.0)
+    # every step, all of the run (rows past `written` go to diagnostics.h5 at the next record)
+    probe_series = {k: [] for k in ("time",) + probe_names}
+    if restart is None:
+        with timers("output"):
+            write_particles(str(outdir / "particles_initial.h5"), run.particles, 0.0, 0)
+        first = run.record(0, 0.0)
+        mass0 = run.exact_total_mass()
+        diag.append(first)
+        rows = [first]
+        e0 = first["total"]
+        scale = energy_scale(run, e0)
+        probe_series["time"].append(0.0)
+        if probes:
+            for k, v in probes.row(run).items():
+                probe_series[k].append(v)
+        n0 = 0
+    else:
+        with stage("setup"):
+            restart.restore(run)
+        run.reference_energy = float(restart["energy_balanced"])
+        e0, scale = float(restart["energy_initial"]), float(restart["energy_scale"])
+        mass0 = float(restart["mass_initial"])
+        rows = []
+        if continue_series(diag, run.series_names, restart.series, restart.probe_series,
+                           probe_names):
+            old = restart.series
+            rows = [{k: float(old[k][i]) for k in run.series_names}
+                    for i in range(len(old["time"]))]
+            if probes:
+                probe_series = {k: list(restart.probe_series[k]) for k in probe_series}
+        else:
+            why = restart.warning or (f"diagnostics.h5 next to the checkpoint has other series: "
+                                      f"the resumed diagnostics.h5 starts at step {restart.step}")
+            say(f"hpm_petsc: warning: {why}")
+        n0 = restart.step
+        summary["restart"] = dict(checkpoint=restart.path, step=n0, ranks_written=restart.ranks)
+    written = len(probe_series["time"]) if restart is not None else 0
+    last_checkpoint = None
+
+    def flush_probes():
+        nonlocal written
+        if probes and len(probe_series["time"]) > written:
+            diag.append_probes(probe_series["time"][written:],
+                               {k: np.array(probe_series[k][written:]) for k in probe_names})
+            written = len(probe_series["time"])
+
+    def record(step, t):
+        row = run.record(step, t)
+        if not np.isfinite(row["total"]):
+            raise SimulationError(step, t, "non-finite energy",
+                                  "time step too large (acoustic CFL)")
+        diag.append(row)
+        rows.append(row)
+        flush_probes()
+
+    def after_step(n):
+        """What follows step n → n + 1: fields, probe rows, a record when due.  True if
+        recorded."""
+        t = (n + 1) * dt
         if fields is not None:
-            fields.close()
-        if failure is None:
-            write_particles(str(outdir / "particles_final.h5"), run.particles, t, steps_done)
-    series = {k: np.array([r[k] for r in rows]) for k in rows[0]}
-    err_max = float(np.max(np.abs(series["total"] - e0)))
-    summary.update(
-        steps=steps_done, wall_time_s=time.perf_counter() - t_start,
-        time_per_step_s=loop_time / max(steps_done, 1), stage_times_s=timers.report(),
-        energy_initial=e0, energy_balanced=run.reference_energy,
-        energy_scale=scale, energy_rel_error_max=err_max / scale if scale else 0.0,
-        particles_final=int(rows[-1]["particles"]), mass_initial=mass0,
-        mass_final=run.exact_total_mass(), migrated_particles=run.stepper.migrated)
-    for d in run.diagnostics:
-        summary.update(d.summary(run, series))
-    summary.update(run.scene.summarize(run, series))
-    if probes:
-        summary["probes"] = probes.summary(run, {k: np.array(v) for k, v in probe_series.items()})
-    if run.model.smoother is not None:
-        summary["smoother_iterations_last"] = run.model.smoother.last_iterations
-    summary["peak_memory_mb_per_rank"] = mpi.allgather(peak_memory_mb())
-    if mpi.rank == 0:
-        with open(outdir / "summary.json", "w") as fh:
-            json.dump(summary, fh, indent=2)
-        if case.output.plots:
-            from .plot import make_plots
-            try:
-                make_plots(outdir)
-            except Exception as exc:  # figures are a convenience: never lose the run for them
-                say(f"hpm_petsc: warning: plotting failed ({exc.__class__.__name__}: {exc})")
-    run.destroy()
+            with timers("output"):
+                fields.maybe_write(t)
+        if probes:
+            probe_series["time"].append(t)
+            for k, v in probes.row(run).items():
+                probe_series[k].append(v)
+        if (n + 1) % every == 0 or n + 1 == steps:
+            record(n + 1, t)
+            return True
+        return False
+
+    def checkpoint(step, replay=False):
+        nonlocal last_checkpoint
+        flush_probes()
+        with timers("output"):
+            write_checkpoint(ck_path, run, dict(
+                step=step, time=step * dt, energy_initial=e0,
+                energy_balanced=run.reference_energy, energy_scale=scale, mass_initial=mass0,
+                diagnostics_rows=len(rows), probe_rows=written, replay=replay))
+        last_checkpoint = step
+
+    t = n0 * dt
+    n = n0 - 1
+    interrupted = None
+    stop = StopRequests(mpi)
+    progress = Progress(case.output.progress, mpi.rank, steps, n0, say, t_start)
+    t_loop = time.perf_counter()
+    failure = None
+    with stop:  # the handlers stay until the output is written
+        try:
+            with stage("timestepping"):
+                if restart is not None and restart.replay:  # checkpoint taken inside step n0
+                    after_step(n0 - 1)
+                for n in range(n0, steps):
+                    last = n + 1 == steps
+                    due = ck_every > 0 and (n + 1) % ck_every == 0
+                    # at the last step, the checkpoint holds the state of a run that goes on
+                    on_open = (lambda s=n + 1: checkpoint(s, replay=True)) if due and last \
+                        else None
+                    run.stepper.step(n, t, last=last, on_open=on_open)
+                    t = (n + 1) * dt
+                    recorded = after_step(n)
+                    if due and not last:
+                        checkpoint(n + 1)
+                    signum = stop.agreed()
+                    if signum and not last:
+                        if not due:
+                            checkpoint(n + 1)
+                        run.stepper.close(n + 1, t)  # the final output at t, after the checkpoint
+                        if not recorded:
+                            record(n + 1, t)
+                        interrupted = signal.Signals(signum).name
+                        break
+                    progress.update(n + 1, t, rows)
+            summary["status"] = "interrupted" if interrupted else "ok"
+        except SimulationError as exc:
+            summary["status"] = "blow-up"
+            summary["error"] = str(exc)
+            failure = exc
+        loop_time = time.perf_counter() - t_loop
+        steps_done = n + 1 if failure is None else failure.step - 1
+        progress.finish(steps_done, steps_done * dt)
+        with stage("output"), timers("output"):
+            diag.set_attrs(status=summary["status"], steps_done=steps_done)
+            diag.close()
+            if fields is not None:
+                fields.close()
+            if failure is None:
+                write_particles(str(outdir / "particles_final.h5"), run.particles, t, steps_done)
+        series = {k: np.array([r[k] for r in rows]) for k in run.series_names}
+        err_max = float(np.max(np.abs(series["total"] - e0))) if rows else 0.0
+        summary.update(
+            steps=steps_done, wall_time_s=time.perf_counter() - t_start,
+            time_per_step_s=loop_time / max(steps_done - n0, 1), stage_times_s=timers.report(),
+            energy_initial=e0, energy_balanced=run.reference_energy,
+            energy_scale=scale, energy_rel_error_max=err_max / scale if scale else 0.0,
+            particles_final=run.particles.global_size, mass_initial=mass0,
+            mass_final=run.exact_total_mass(), migrated_particles=run.stepper.migrated)
+        if last_checkpoint is not None:
+            summary["checkpoint"] = dict(path=str(ck_path), step=last_checkpoint)
+        if interrupted:
+            summary["interrupted"] = dict(signal=interrupted, step=steps_done,
+                                          checkpoint=str(ck_path))
+        if rows:
+            for d in run.diagnostics:
+                summary.update(d.summary(run, series))
+            summary.update(run.scene.summarize(run, series))
+        if probes:
+            summary["probes"] = probes.summary(run, {k: np.array(v)
+                                                     for k, v in probe_series.items()})
+        if run.model.smoother is not None:
+            summary["smoother_iterations_last"] = run.model.smoother.last_iterations
+        summary["peak_memory_mb_per_rank"] = mpi.allgather(peak_memory_mb())
+        if mpi.rank == 0:
+            with open(outdir / "summary.json", "w") as fh:
+                json.dump(summary, fh, indent=2)
+            # figures are a convenience: none when interrupted (under mpiexec the ranks have
+            # about a second after the signal), `python -m hpm_petsc.plot DIR` makes them
+            if case.output.plots and not interrupted:
+                from .plot import make_plots
+                try:
+                    make_plots(outdir)
+                except Exception as exc:  # never lose the run for them
+                    say(f"hpm_petsc: warning: plotting failed ({exc.__class__.__name__}: {exc})")
+        run.destroy()
+        if failure is not None or interrupted:
+            mpi.Barrier()  # every rank has written its part before any rank exits non-zero
     if failure is not None:
         raise failure
+    if interrupted:
+        raise Interrupted(steps_done, steps, t, interrupted, ck_path)
     return summary

@@ -5,7 +5,8 @@ _hpm_saved_opts="$(set +o)"
 set -euo pipefail
 HPM_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 HPM_VENV="${HPM_VENV:-$HPM_ROOT/.venv}"
-HPM_APT_PACKAGES="python3-petsc4py python3-mpi4py python3-h5py-mpi python3-venv python3-yaml openmpi-bin"
+HPM_APT_PACKAGES="python3-petsc4py python3-mpi4py python3-h5py-mpi python3-venv python3-yaml openmpi-bin libegl1 libegl-mesa0 libgl1-mesa-dri"
+# (EGL + Mesa: off-screen pyvista renders without a display)
 export PETSC_DIR="${PETSC_DIR:-/usr/lib/petscdir/petsc3.18/x86_64-linux-gnu-real}"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 export OMPI_MCA_rmaps_base_oversubscribe=1
@@ -19,7 +20,8 @@ hpm_stamp() {
 
 hpm_system_ok() {
   /usr/bin/python3 -c "import petsc4py, mpi4py, h5py, yaml, ensurepip" >/dev/null 2>&1 \
-    && command -v mpiexec >/dev/null 2>&1
+    && command -v mpiexec >/dev/null 2>&1 \
+    && { ! command -v ldconfig >/dev/null 2>&1 || ldconfig -p | grep -q "libEGL.so.1"; }
 }
 
 hpm_setup() {
@@ -41,7 +43,7 @@ hpm_setup() {
   rm -rf "$HPM_VENV"
   /usr/bin/python3 -m venv --system-site-packages "$HPM_VENV"
   "$HPM_VENV/bin/python" -m pip install -q --disable-pip-version-check \
-      -c "$HPM_ROOT/constraints.txt" -e "$HPM_ROOT[test]"
+      -c "$HPM_ROOT/constraints.txt" -e "$HPM_ROOT[test,viz]"
   # Debian's petsc4py.pth builds its sys.path entry from PETSC_DIR when the interpreter
   # starts (too late to set it in Python): a plain path line makes the activated venv,
   # pytest and the hpm-petsc entry point import petsc4py with nothing exported

@@ -1,12 +1,18 @@
 """Shared fixtures.  The suite runs serially and under mpiexec -n 2 / -n 3 (scripts/test):
 in-process runs use PETSc.COMM_WORLD, so the same test checks serial and parallel code paths;
-tests marked `serial` spawn processes themselves and run only in the serial pass."""
+tests marked `serial` spawn processes themselves (or are long and need running once) and run
+only in the serial pass; `parallel_only` tests compare COMM_WORLD with COMM_SELF and run only
+in the mpiexec passes.  cli_in_process runs the command line in this process (no interpreter
+start-up: most CLI checks use it), run_cli in a fresh one."""
+import contextlib
+import io
 import os
 import pathlib
 import shutil
 import subprocess
 import sys
 import tempfile
+import types
 
 import pytest
 
@@ -30,9 +36,9 @@ def comm():
     return PETSc.COMM_WORLD
 
 
-@pytest.fixture
-def shared_tmp():
-    """A temporary directory that every rank sees (created by rank 0, broadcast)."""
+def _shared_dir():
+    """A temporary directory that every rank sees (created by rank 0, broadcast), removed
+    after the fixture's scope."""
     mpi = PETSc.COMM_WORLD.tompi4py()
     path = tempfile.mkdtemp(prefix="hpm_test_") if mpi.rank == 0 else None
     path = pathlib.Path(mpi.bcast(path))
@@ -40,6 +46,18 @@ def shared_tmp():
     mpi.Barrier()
     if mpi.rank == 0:
         shutil.rmtree(path, ignore_errors=True)
+
+
+@pytest.fixture
+def shared_tmp():
+    """A temporary directory that every rank sees (created by rank 0, broadcast)."""
+    yield from _shared_dir()
+
+
+@pytest.fixture(scope="module")
+def shared_module_tmp():
+    """shared_tmp for module-scoped fixtures (one run shared by several tests)."""
+    yield from _shared_dir()
 
 
 def load(case_file, **overrides):
@@ -57,3 +75,64 @@ def run_cli(*args, np=None, timeout=600):
                OMPI_MCA_rmaps_base_oversubscribe="1")
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env,
                           cwd=str(ROOT))
+
+
+def _is_number(tok):
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
+
+
+def _option_pairs(argv):
+    """{name: value} of the -name [value] tokens of argv, as PETSc reads a command line."""
+    out, i = {}, 0
+    while i < len(argv):
+        tok = argv[i]
+        if len(tok) > 1 and tok[0] == "-" and not _is_number(tok):
+            nxt = argv[i + 1] if i + 1 < len(argv) else None
+            if nxt is not None and (not nxt.startswith("-") or _is_number(nxt)):
+                out[tok[1:]] = nxt
+                i += 2
+                continue
+            out[tok[1:]] = ""
+        i += 1
+    return out
+
+
+@contextlib.contextmanager
+def petsc_options(argv):
+    """Put the -name value pairs of argv in PETSc's options database for the block (as
+    petsc4py.init(argv) does in a fresh process), then remove them again."""
+    opts = PETSc.Options()
+    given = {k: v for k, v in _option_pairs(list(argv)).items() if k != "help"}
+    added = [k for k in given if not opts.hasName(k)]  # (-help: PETSc would print its own)
+    for k in added:
+        opts.setValue(k, given[k] if given[k] != "" else None)
+    try:
+        yield
+    finally:
+        for k in added:
+            opts.delValue(k)
+
+
+def cli_in_process(*args):
+    """hpm_petsc.cli.main(["hpm_petsc", *args]) in this process (PETSc is already initialised:
+    the options of args go to PETSc's database for the call, as in a fresh process).  Returns
+    (returncode, stdout, stderr) like run_cli; stdout/stderr are rank 0's (empty elsewhere)."""
+    from hpm_petsc import cli
+    argv = ["hpm_petsc", *map(str, args)]
+    out, err = io.StringIO(), io.StringIO()
+    with petsc_options(argv[1:]), contextlib.redirect_stdout(out), \
+            contextlib.redirect_stderr(err):
+        code = cli.main(argv)
+    PETSc.COMM_WORLD.tompi4py().Barrier()  # rank 0 has written its files
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
+
+
+# An in-process COMM_WORLD-vs-COMM_SELF comparison at one rank compares a code path with itself:
+# such tests run in the mpiexec -n 2 / -n 3 passes of scripts/test only.
+parallel_only = pytest.mark.skipif(
+    PETSc.COMM_WORLD.getSize() == 1,
+    reason="COMM_WORLD vs COMM_SELF at one rank is a run compared with itself (mpiexec passes)")

@@ -1,8 +1,9 @@
 """The hydrostatic column of §3.2.4 (issue 2 acceptance 1–4).  In-process runs on
-PETSc.COMM_WORLD: in the mpiexec passes of scripts/test the same assertions hold in parallel."""
+PETSc.COMM_WORLD: in the mpiexec passes of scripts/test the same assertions hold in parallel
+(the COMM_WORLD-vs-COMM_SELF comparisons run only there)."""
 import numpy as np
 import pytest
-from conftest import PETSc, load
+from conftest import PETSc, load, parallel_only
 
 from hpm_petsc.io.diagnostics import read_diagnostics
 from hpm_petsc.io.state import read_particles
@@ -29,27 +30,40 @@ def test_column_stays_at_rest(shared_tmp):
     assert s["max_speed_final"] > 1e-5
 
 
-@pytest.mark.parametrize("z0", [1.0, 2.0, 3.0])
-def test_massless_probe_oscillates_at_buoyancy_frequency(shared_tmp, z0):
+Z0 = (1.0, 2.0, 3.0)
+
+
+@pytest.fixture(scope="module")
+def probe_run(shared_module_tmp):
+    """One 3000-step run of the resting column with a massless probe at each z0 (massless:
+    the probes do not feel each other, so one run serves the three)."""
+    probes = ", ".join(f"{{z: {z0}, dz: 1.0e-4}}" for z0 in Z0)
+    case = load("hydrostatic_column.yaml", time_steps=3000, output_every=100,
+                probes=f"[{probes}]", output_progress="false")
+    s = run(case, shared_module_tmp)
+    return s, read_diagnostics(shared_module_tmp / "diagnostics.h5")
+
+
+@pytest.mark.parametrize("i", range(len(Z0)), ids=[f"z0={z}" for z in Z0])
+def test_massless_probe_oscillates_at_buoyancy_frequency(probe_run, i):
     """Acceptance 2: a massless particle displaced by 1e-4 oscillates at the frozen-field
     frequency ω² = θ Σ_i π⁰_i ∂²ψ_i, ≈ 3g/z0 for this profile (within 1%)."""
-    case = load("hydrostatic_column.yaml", time_steps=3000, output_every=100,
-                probes=f"[{{z: {z0}, dz: 1.0e-4}}]", output_progress="false")
-    s = run(case, shared_tmp)
-    p = s["probes"][0]
+    s, d = probe_run
+    z0 = Z0[i]
+    p = s["probes"][i]
+    assert p["z0"] == z0
     assert p["omega_measured"] == pytest.approx(p["omega_frozen_field"], rel=1e-4)
     assert p["omega_measured"] == pytest.approx(np.sqrt(3.0 / z0), rel=0.01)
     # the massive column did not move: the probe is massless
     assert s["max_speed_final"] <= 1e-9
-    d = read_diagnostics(shared_tmp / "diagnostics.h5")
-    dz = d["probes/z"][:, 0] - z0
+    dz = d["probes/z"][:, i] - z0
     assert d["probes/time"].shape[0] == 3001
     assert np.max(np.abs(dz)) == pytest.approx(1e-4, rel=1e-3)  # amplitude conserved
 
 
 def energy_error(shared_tmp, dt, t_end, **kw):
     case = load("hydrostatic_column_perturbed.yaml", time_dt=dt,
-                time_steps=int(round(t_end / dt)), output_every=max(int(round(0.1 / dt)), 1),
+                time_steps=int(round(t_end / dt)), output_every=max(int(round(0.5 / dt)), 1),
                 probes="[]", output_progress="false", **kw)
     s = run(case, shared_tmp)
     d = read_diagnostics(shared_tmp / "diagnostics.h5")
@@ -59,7 +73,12 @@ def energy_error(shared_tmp, dt, t_end, **kw):
 def test_modified_energy_second_order_no_drift(shared_tmp):
     """Acceptance 3: with all particles perturbed, Störmer–Verlet conserves the modified energy
     with no drift over 10⁴ steps; the error (relative to the perturbation's energy) falls
-    3.5–4.5× when Δt halves."""
+    3.5–4.5× when Δt halves.  The Δt/2 run covers the first quarter (t ≤ 25) and is compared
+    with the Δt run over the same window: the O(Δt²) error envelope is set within the first
+    oscillations (its maximum is reached by t ≈ 5) and the 10⁴-step run shows it does not grow;
+    measured ratio 4.049 over t ≤ 25 and 4.066 over the whole t ≤ 100.  The energy is recorded
+    every 0.5 (a record costs ~10 steps of this 1D run): ratio 4.019, halves 1.012, slope
+    −0.001 of the maximum, against 4.049, 1.004, −0.003 recorded every 0.1."""
     s1, t1, e1 = energy_error(shared_tmp, 0.01, 100.0)
     assert s1["steps"] == 10000
     # the perturbation energy is the scale, and is small compared to the column's energy
@@ -69,14 +88,15 @@ def test_modified_energy_second_order_no_drift(shared_tmp):
     assert second < 1.5 * first, "energy error grows: drift"
     slope = np.polyfit(t1, e1, 1)[0] * t1[-1]
     assert abs(slope) < 0.2 * np.abs(e1).max()
-    s2, _, e2 = energy_error(shared_tmp, 0.005, 100.0)
-    ratio = np.abs(e1).max() / np.abs(e2).max()
-    assert 3.5 <= ratio <= 4.5
     assert s1["energy_rel_error_max"] == pytest.approx(np.abs(e1).max(), rel=1e-12)
+    window = 25.0
+    s2, t2, e2 = energy_error(shared_tmp, 0.005, window)
+    ratio = np.abs(e1[t1 <= window + 1e-9]).max() / np.abs(e2).max()
+    assert 3.5 <= ratio <= 4.5, ratio
 
 
 def parallel_vs_serial(shared_tmp, name, **kw):
-    """Run the perturbed column on COMM_WORLD (1, 2 or 3 ranks) and on COMM_SELF."""
+    """Run the perturbed column on COMM_WORLD (2 or 3 ranks) and on COMM_SELF."""
     mpi = PETSc.COMM_WORLD.tompi4py()
     par = shared_tmp / f"par_{name}"
     ser = shared_tmp / f"ser_{name}{mpi.rank}"
@@ -97,20 +117,29 @@ def parallel_vs_serial(shared_tmp, name, **kw):
     return sp, a, b
 
 
+def agree(a, b):
+    """Trajectories agree: positions to 1e-10 absolutely (X ≈ 0.5–2.5), velocities to 1e-9
+    relative to max |V| (≈ 4e-3; the acceptance's absolute 1e-10 is 2.6e-8 relative).  Not
+    1e-10 relative: the rank-count differences are round-off of the force, whose terms are
+    O(g) while the net is O(|V|/t) — an absolute ≈ 6–9e-13 in V after 1000 steps, whatever |V|
+    (measured relative 2.2e-10 at 2 ranks, 1.6e-10 at 3; 2.5e-11 for the big perturbation)."""
+    assert np.abs(a["X"] - b["X"]).max() < 1e-10
+    assert np.abs(a["V"] - b["V"]).max() <= 1e-9 * np.abs(b["V"]).max()
+
+
+@parallel_only
 def test_parallel_run_matches_serial_run_in_process(shared_tmp):
-    """Acceptance 4: on COMM_WORLD (1, 2 or 3 ranks) and on COMM_SELF the trajectories of the
+    """Acceptance 4: on COMM_WORLD (2 or 3 ranks) and on COMM_SELF the trajectories of the
     perturbed column (its case file) agree to 1e-10 after 1000 steps; particle count and
     total mass exactly conserved."""
     sp, a, b = parallel_vs_serial(shared_tmp, "case", time_steps=1000)
-    assert np.abs(a["X"] - b["X"]).max() < 1e-10
-    assert np.abs(a["V"] - b["V"]).max() < 1e-10
+    agree(a, b)
 
 
+@parallel_only
 def test_migrations_conserve_particles_exactly(shared_tmp):
     """A 5× larger perturbation moves particles across rank boundaries: every migration keeps
     the count and each particle's mass exactly; trajectories still agree to 1e-10."""
     sp, a, b = parallel_vs_serial(shared_tmp, "big", time_steps=300, perturbation_amplitude=0.05)
-    assert np.abs(a["X"] - b["X"]).max() < 1e-10
-    assert np.abs(a["V"] - b["V"]).max() < 1e-10
-    if PETSc.COMM_WORLD.getSize() > 1:
-        assert sp["migrated_particles"] > 0
+    agree(a, b)
+    assert sp["migrated_particles"] > 0

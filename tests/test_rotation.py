@@ -1,12 +1,12 @@
 """Rotation (issue 7): f-plane and β-plane Coriolis in 2.5D slices and 3D, the balance
 diagnostics of §3.2.3, and the rotating scenes at small sizes.  In-process runs on
 PETSc.COMM_WORLD: in the mpiexec passes of scripts/test the same assertions hold at 2 and 3
-ranks."""
+ranks (the COMM_WORLD-vs-COMM_SELF comparisons run only there)."""
 import json
 
 import numpy as np
 import pytest
-from conftest import PETSc, load
+from conftest import PETSc, load, parallel_only
 
 from hpm_petsc.io.diagnostics import read_diagnostics
 from hpm_petsc.io.state import read_particles
@@ -75,16 +75,18 @@ def test_balance_with_the_continuous_f_is_not_steady(shared_tmp):
         r.destroy()
 
 
-@pytest.mark.parametrize("f", [2.0, 5.0])
-def test_inertial_oscillation_turns_at_f(shared_tmp, f):
+@pytest.mark.parametrize("f,steps", [(2.0, 1600), (5.0, 650)])
+def test_inertial_oscillation_turns_at_f(shared_tmp, f, steps):
     """Acceptance 2: the mean horizontal velocity of the 3D inertial oscillation turns at f
-    (Scovel's exact gyration: predicted exactly f) within 1e-6 relative over ≥ 20 periods,
-    E_kin constant to round-off."""
-    steps = 3200
-    periods = f * steps * 0.02 / (2 * np.pi)
+    (Scovel's exact gyration: predicted exactly f) within 1e-6 relative over ≥ 20 periods
+    (20.4 and 20.7), E_kin constant to round-off.  Δt = 0.04, twice the case's: the gyration is
+    exact for any Δt, so Δt does not enter (measured errors 4e-16 / 9e-16 in f, 2e-13 / 1e-14
+    in E_kin at Δt = 0.04 and 7e-16 / 5e-16, 2e-13 / 1e-13 at 0.02)."""
+    dt = 0.04
+    periods = f * steps * dt / (2 * np.pi)
     assert periods >= 20
     s = run(load("inertial_oscillation_small.yaml", rotation_f0=f, time_steps=steps,
-                 output_every=5, **QUIET), shared_tmp)
+                 time_dt=dt, output_every=5, **QUIET), shared_tmp)
     assert s["inertial_frequency_expected"] == f
     assert s["inertial_frequency_rel_error"] <= 1e-6
     assert s["kinetic_energy_rel_variation"] <= 1e-10
@@ -109,14 +111,18 @@ ENERGY = {
 }
 
 
-@pytest.mark.serial  # 3000 + 6000 steps per configuration: once is enough
+@pytest.mark.serial  # 3000 + 1500 steps per configuration: once is enough
 @pytest.mark.parametrize("name", sorted(ENERGY))
 def test_energy_with_rotation_second_order_no_drift(shared_tmp, name):
     """Acceptance 3: balanced state plus a smooth perturbation, rotation on: the modified
     energy has no drift over 3000 steps and its error falls 3.5–4.5× when Δt halves
-    (Coriolis does no work).  The smoothing solve runs at rtol 1e-14: at the default 1e-10
-    the solve error (≈ rtol × E_internal ≈ 1e-6 here) is a floor above the O(Δt²) error of
-    these small perturbations (measured ratios 2.0 and 1.3)."""
+    (Coriolis does no work).  The Δt/2 run covers the first quarter of the time and is
+    compared with the Δt run over the same window: the error envelope is set within the first
+    oscillations and the 3000-step run shows it does not grow (measured ratios over the
+    quarter / the whole run: 4.040 / 4.040 2.5D, 4.029 / 4.060 3D f-plane, 4.069 / 4.042 3D
+    β-plane).  The smoothing solve runs at rtol 1e-14: at the default 1e-10 the solve error
+    (≈ rtol × E_internal ≈ 1e-6 here) is a floor above the O(Δt²) error of these small
+    perturbations (measured ratios 2.0 and 1.3)."""
     case_file, dt, kw = ENERGY[name]
     kw = dict(kw, smoothing_rtol=1e-14)
     t_end = 3000 * dt
@@ -125,8 +131,10 @@ def test_energy_with_rotation_second_order_no_drift(shared_tmp, name):
     assert np.abs(e1[half:]).max() < 1.5 * np.abs(e1[:half]).max(), "energy error grows"
     slope = np.polyfit(t1, e1, 1)[0] * t1[-1]
     assert abs(slope) < 0.2 * np.abs(e1).max()
-    e2, _ = energy_errors(shared_tmp, case_file, dt / 2, t_end, **kw)
-    ratio = np.abs(e1).max() / np.abs(e2).max()
+    window = t_end / 4
+    first = np.abs(e1[t1 <= window + 1e-9]).max()
+    e2, _ = energy_errors(shared_tmp, case_file, dt / 2, window, **kw)
+    ratio = first / np.abs(e2).max()
     assert 3.5 <= ratio <= 4.5, ratio
 
 
@@ -164,8 +172,9 @@ def _parallel_vs_serial(tmp, case_file, **kw):
                                             heating_period=4.0, perturbation_kind="velocity",
                                             perturbation_amplitude=0.3, time_steps=200), False),
 ], ids=["3D f-plane", "3D beta-plane", "2.5D heated"])
+@parallel_only
 def test_ranks_agree_with_rotation(shared_tmp, case_file, kw, migrates):
-    """Acceptance 4: COMM_WORLD (1, 2, 3 ranks) and COMM_SELF agree to 1e-10 relative with
+    """Acceptance 4: COMM_WORLD (2, 3 ranks) and COMM_SELF agree to 1e-10 relative with
     particles migrating across ranks (3D; the 2.5D slice is split in z at 2–3 ranks and its
     particles stay on their rank); count and exact total mass conserved.  The smoothing
     solves run at rtol 1e-14: at the default 1e-10 the solver tolerance, not round-off,
@@ -186,8 +195,10 @@ def test_decomposition_in_two_directions_agrees(tmp_path):
             "-perturbation_amplitude", "0.2", "-time_steps", "200", "-smoothing_rtol", "1e-14",
             "-output_plots", "false", "-output_progress", "false"]
     case = CASES / "inertial_oscillation_small.yaml"
-    ref = run_cli(case, *opts, "-output_dir", tmp_path / "n1")
-    assert ref.returncode == 0, ref.stderr
+    (tmp_path / "n1").mkdir()  # one rank: in process, the same case through run_case
+    run(load(case.name, inertial_u0=0.5, inertial_v0=0.3, perturbation_kind="velocity",
+             perturbation_amplitude=0.2, time_steps=200, smoothing_rtol=1e-14, **QUIET),
+        tmp_path / "n1", PETSc.COMM_SELF)
     a = read_particles(tmp_path / "n1" / "particles_final.h5")
     for n, procs in ((4, (2, 2, 1)), (3, (3, 1, 1))):
         out = tmp_path / f"n{n}"

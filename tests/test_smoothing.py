@@ -4,7 +4,7 @@ Runs serially and under mpiexec -n 2 / -n 3 (all tests are in-process on PETSc.C
 import numpy as np
 import pytest
 
-from conftest import PETSc
+from conftest import PETSc, parallel_only
 from hpm_petsc.grid import Grid
 from hpm_petsc.smoothing import HelmholtzSmoother
 
@@ -264,6 +264,7 @@ def test_alpha_must_be_positive(alpha):
 # -- 6. rank agreement -----------------------------------------------------------------
 @pytest.mark.parametrize("cells,periodic,levels", [([64, 32], [1, 0], 4), ([16, 8, 8], [1, 0, 0], 2),
                                                    ([96], [0], 3), ([64, 32], [0, 1], 1)])
+@parallel_only
 def test_parallel_matches_serial(cells, periodic, levels):
     grid = make_grid(cells, periodic)
     ref = make_grid(cells, periodic, comm=PETSc.COMM_SELF)

@@ -4,7 +4,7 @@ All models forbid unknown keys and are strict about types; floats must be finite
 Every leaf can be overridden from the command line by a PETSc option named after its
 path, sections joined by '_' (``time: {dt: ...}`` → ``-time_dt``).
 """
-from typing import Annotated, List
+from typing import Annotated, List, Optional
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -24,7 +24,12 @@ class Section(BaseModel):
 class OutputSection(Section):
     dir: str = Field("", description="output directory ('' → output/<case name>)")
     every: PositiveInt = Field(10, description="steps between diagnostics records")
-    progress: bool = Field(True, description="print a progress line on rank 0 on long runs")
+    progress: Optional[bool] = Field(
+        None, description="progress on rank 0: null = a live line on a terminal, else quiet; "
+                          "true = plain lines every 10 % of long runs; false = none")
+    checkpoint_every: NonNegativeInt = Field(
+        0, description="steps between checkpoints (checkpoint.h5, continued by -restart FILE); "
+                       "0 = only when stopped by SIGTERM/SIGINT")
     field_times: List[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field(
         [], description="times at which grid fields (velocity, θ′) go to fields.h5")
     plots: bool = Field(True, description="write PNG figures at the end of the run")

@@ -47,11 +47,39 @@ class GridSection(Section):
 
 
 class PhysicsSection(Section):
+    """Thermodynamic constants.  For a perfect gas κ = R/c_v = R/(c_p − R): give c_p and R and
+    leave kappa null to derive it.  The paper's nondimensional set g = c_p = R = κ = p0 = 1
+    (the default) has an independent κ (c_p − R would be 0); any other κ that disagrees with
+    R/(c_p − R) must be declared with kappa_independent: true."""
+
     g: NonNegative = Field(1.0, description="gravitational acceleration")
     cp: Positive = Field(1.0, description="specific heat at constant pressure c_p")
     R: Positive = Field(1.0, description="gas constant R")
-    kappa: Positive = Field(1.0, description="R/c_v, exponent of Exner's function π = c_p µ^(R/c_v)")
+    kappa: Optional[Positive] = Field(1.0, description="R/c_v, exponent of Exner's function "
+                                      "π = c_p µ^(R/c_v); null: derived as R/(c_p − R)")
+    kappa_independent: bool = Field(False, description="κ is a free parameter, not R/(c_p − R) "
+                                                      "(implied for the paper's all-ones set)")
     p0: Positive = Field(1.0, description="reference pressure p0 (ρ0T0 = p0/R)")
+
+    @property
+    def paper_set(self):
+        return self.cp == self.R == self.kappa == 1.0
+
+    @model_validator(mode="after")
+    def _perfect_gas(self):
+        derived = self.R / (self.cp - self.R) if self.cp > self.R else None
+        if self.kappa is None:
+            if derived is None:
+                raise KeyedValueError("physics.cp", f"must exceed R = {self.R} to derive "
+                                      "κ = R/(c_p − R) (c_v = c_p − R > 0)")
+            object.__setattr__(self, "kappa", derived)
+        elif not (self.kappa_independent or self.paper_set):
+            if derived is None or abs(self.kappa - derived) > 1e-9 * derived:
+                want = f"R/(c_p − R) = {derived:.6g}" if derived else "no valid R/(c_p − R)"
+                raise KeyedValueError("physics.kappa", f"{self.kappa} is inconsistent with "
+                                      f"c_p = {self.cp}, R = {self.R} ({want}): set kappa: null "
+                                      "to derive it, or kappa_independent: true to keep it")
+        return self
 
 
 class RotationSection(Section):

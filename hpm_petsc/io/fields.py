@@ -2,14 +2,24 @@
 
 Velocity at grid points is mass-weighted from the particles,
     u_i = Σ_k m_k u_k ψ_i(X_k) / Σ_k m_k ψ_i(X_k),
-and likewise θ_i; θ′ = θ − θ(t = 0).  Datasets in fields.h5: one per component
-(u, [v,] w; u, v, w in a 2.5D slice), theta, theta_prime, each (n_times, nodes...) — plus `time` (written by rank 0).
+and likewise θ_i; θ′ = θ − θ(t = 0); the mass density is the deposit of the particle masses
+over the node volume, ρ_i = Σ_k m_k ψ_i(X_k) / γ_i.  Datasets in fields.h5: one per component
+(u, [v,] w; u, v, w in a 2.5D slice), theta, theta_prime, density, each (n_times, nodes...)
+— plus `time` (written by rank 0).
+
+At each field time the particle state goes to particles_t<time>.h5 (io.state.write_particles),
+and close() writes the ParaView indexes fields.xdmf and particles.xdmf (io.paraview).
 """
+import pathlib
+import sys
+
 import h5py
 import numpy as np
 from petsc4py import PETSc
 
 from ..kernels.particle_mesh import deposit
+from . import paraview
+from .state import write_particles
 
 COMPONENTS = {1: ("w",), 2: ("u", "w"), 3: ("u", "v", "w")}
 
@@ -24,13 +34,16 @@ class FieldWriter:
         self.done = []
         self.theta0 = None
         self.components = COMPONENTS[particles.vdim]
-        self.vecs = {n: grid.global_vec() for n in self.components + ("theta", "theta_prime")}
+        names = self.components + ("theta", "theta_prime", "density")
+        self.vecs = {n: grid.global_vec() for n in names}
         for n, v in self.vecs.items():
             v.setName(n)
         self._weights = grid.global_vec()
         self.viewer = PETSc.ViewerHDF5().create(self.path, mode=PETSc.Viewer.Mode.WRITE,
                                                 comm=grid.comm)
         self.viewer.pushTimestepping()
+        self.outdir = pathlib.Path(self.path).parent
+        self.particle_files = []  # (field time, path) per saved time
 
     def _weighted(self, weight_fn, out):
         g = self.grid
@@ -58,6 +71,13 @@ class FieldWriter:
             g.owned(self.vecs[name])[...] *= inv
         self._weighted(lambda V, m, th: m * th, self.vecs["theta"])
         g.owned(self.vecs["theta"])[...] *= inv
+        self.vecs["density"].pointwiseDivide(self._weights, g.gamma)
+
+    def _particle_path(self, s):
+        """particles_t<s:g>.h5, or all 17 digits if two field times print alike."""
+        used = {p.name for _, p in self.particle_files}
+        short = self.outdir / f"particles_t{s:g}.h5"
+        return short if short.name not in used else self.outdir / f"particles_t{s:.17g}.h5"
 
     def maybe_write(self, t):
         """Write the fields if t is one of the requested times (collective)."""
@@ -70,6 +90,9 @@ class FieldWriter:
         self.viewer.setTimestep(len(self.done) - 1)
         for v in self.vecs.values():
             self.viewer.view(v)
+        path = self._particle_path(pending[0])
+        write_particles(str(path), self.particles, t, int(round(t / self.dt)))
+        self.particle_files.append((pending[0], path))
 
     def close(self):
         if self.viewer is None:
@@ -85,6 +108,14 @@ class FieldWriter:
                 fh.attrs["upper"] = self.grid.upper
                 fh.attrs["nodes"] = self.grid.nnodes
                 fh.attrs["periodic"] = self.grid.periodic
+            if self.done:
+                try:  # rank 0 only, before the barrier: an error here must not hang the rest
+                    paraview.fields_index(self.path, self.outdir / "fields.xdmf")
+                    paraview.particles_index(self.particle_files,
+                                             self.outdir / "particles.xdmf")
+                except Exception as exc:
+                    sys.stderr.write(f"hpm_petsc: warning: ParaView index not written "
+                                     f"({exc.__class__.__name__}: {exc})\n")
         comm.tompi4py().Barrier()
         for v in list(self.vecs.values()) + [self._weights, self.theta0]:
             if v is not None:

@@ -12,6 +12,12 @@ of one step and the opening half of the next act at the same X and t and are app
 H(Δt).  `strang` re-evaluates the force after each heating substep that changed θ (two force
 evaluations per step while heating is on); `lagged` keeps the force of the previous
 evaluation for the opening kick (one evaluation; first order in the heating term).
+
+Restarts (io/checkpoint.py) store and restore `state()`: the heating flags `stale` and
+`_opened` and the migration count; a resumed stepper starts with `start(force=False)` (the
+accelerations are restored, not recomputed).  A checkpoint taken at a run's last step holds the
+state of a run that goes on (θ after the full H(Δt), `_opened`): step(..., on_open=...) calls
+it there before the closing H(Δt/2) is applied instead.
 """
 import numpy as np
 from mpi4py import MPI
@@ -44,13 +50,25 @@ class Stepper:
     def warm_up(self):
         """Load the compiled kernels of the step (so the first step's timing is a step's)."""
 
-    def start(self):
-        """Accelerations at t = 0 (the one force evaluation the first step reuses)."""
+    def start(self, force=True):
+        """Accelerations at t = 0 (the one force evaluation the first step reuses); with
+        force=False only the kernels are loaded (a restart restores A instead)."""
         self.warm_up()
         if self.heating is not None:
             empty = np.zeros((0, self.grid.dim))
             self.heating.update(np.zeros(0), empty, np.zeros(0), 0.0, 0.5 * self.heating.T)
-        self.force(0, 0.0)
+        if force:
+            self.force(0, 0.0)
+
+    def state(self):
+        """What the next step depends on besides the particles and the model's Vecs."""
+        return dict(stale=bool(self.stale), opened=bool(self._opened),
+                    migrated=int(self.migrated))
+
+    def set_state(self, state):
+        self.stale = bool(state["stale"])
+        self._opened = bool(state["opened"])
+        self.migrated = int(state["migrated"])
 
     def heat(self, h, t, n=0):
         """θ_k += h Q(X_k, t)/π*(X_k)  (3.7), π* from the last force evaluation."""
@@ -64,8 +82,12 @@ class Stepper:
         self.stale = True
         self.agree(bad, n, t)
 
-    def step(self, n, t, last=False):
-        """Advance from step n (time t) to n + 1, heating split around the step."""
+    def step(self, n, t, last=False, on_open=None):
+        """Advance from step n (time t) to n + 1, heating split around the step.
+
+        on_open (last step only): called with the state a run that goes on would have after
+        this step (the closing and the next opening half applied as one H(Δt)); then θ is put
+        back and the closing H(Δt/2) alone applied, exactly as without on_open."""
         heating = self.heating is not None and (self.heating.active(t) or
                                                 self.heating.active(t + self.dt))
         if heating and not self._opened:
@@ -75,9 +97,29 @@ class Stepper:
         self.stale = False
         self.advance(n, t)
         self._opened = False
-        if heating:
+        if heating and last and on_open is not None:
+            with self.particles.fields("theta") as th:
+                before = th.copy()
+            self.heat(self.dt, t + self.dt, n + 1)
+            self._opened = True
+            on_open()
+            with self.particles.fields("theta") as th:
+                th[...] = before
+            self._opened = False
+            self.heat(0.5 * self.dt, t + self.dt, n + 1)
+        elif heating:
             self.heat(0.5 * self.dt if last else self.dt, t + self.dt, n + 1)
             self._opened = not last
+        elif on_open is not None:
+            on_open()
+
+    def close(self, n, t):
+        """End a run early at step n (time t) after a step taken as not the last: undo the
+        next step's opening half, θ −= (Δt/2) Q/π* (equal to the closing half alone up to
+        round-off).  For an interrupted run's final output, after its checkpoint."""
+        if self._opened:
+            self.heat(-0.5 * self.dt, t, n)
+            self._opened = False
 
     def advance(self, n, t):
         raise NotImplementedError
