@@ -3,16 +3,15 @@
 Physics lives in physics/, kernels in kernels/, PETSc plumbing in grid.py and swarm.py, the
 experiments in scenes/ (looked up by the case's `problem`; none is named here).  This module
 wires them together and owns the time loop and the output files, checkpoints and restarts
-(io/checkpoint.py), SIGTERM/SIGINT (finish the step, checkpoint, exit status 4) and progress.
+(io/checkpoint.py), SIGTERM/SIGINT (interrupt.py: finish the step, checkpoint, exit status 4)
+and progress (progress.py).
 """
 import json
 import os
 import signal
-import sys
 import time
 
 import numpy as np
-from mpi4py import MPI
 
 from .diagnostics.balance import GeostrophicBalance, HydrostaticBalance
 from .diagnostics.buoyancy import Probes
@@ -20,6 +19,7 @@ from .diagnostics.core import Energy, Mass, MaxSpeed
 from .errors import Interrupted, SimulationError
 from .grid import Grid
 from .initialisation.hydrostatic import Background, perturb
+from .interrupt import StopRequests
 from .io.checkpoint import NAME as CHECKPOINT, continue_series, write_checkpoint
 from .io.diagnostics import DiagnosticsFile
 from .io.fields import FieldWriter
@@ -29,6 +29,7 @@ from .petsc_env import petsc_version
 from .physics.heating import ConveyorBelt
 from .physics.hpm import HPMModel
 from .profiling import Timers, stage
+from .progress import Progress
 from .scenes import scene_for
 from .stepping import extra_fields, make_rotation, make_stepper
 from .swarm import Particles
@@ -110,131 +111,6 @@ def energy_scale(run, e0):
     if run.case.perturbation.kind == "none" or scale == 0.0:
         scale = abs(e0)
     return scale
-
-
-class StopRequests:
-    """SIGTERM / SIGINT during a run: the handler only notes the signal; every rank learns of
-    it at the agreement after each step (an allreduce), so all ranks stop after the same step
-    even when the signal reached only some of them.  The same signal a second time acts as if
-    there were no handler (a second Ctrl-C ends the process at once)."""
-
-    SIGNALS = ("SIGTERM", "SIGINT")
-
-    def __init__(self, mpi):
-        self.mpi = mpi
-        self.got = 0
-        self._previous = {}
-
-    def _handle(self, signum, frame):
-        if self.got == signum:
-            signal.signal(signum, signal.SIG_DFL)
-            os.kill(os.getpid(), signum)
-            return
-        self.got = self.got or signum
-
-    def __enter__(self):
-        for name in self.SIGNALS:
-            sig = getattr(signal, name)
-            try:
-                self._previous[sig] = signal.signal(sig, self._handle)
-            except ValueError:  # not the main thread: signals keep their handlers
-                pass
-        return self
-
-    def __exit__(self, *exc):
-        for sig, previous in self._previous.items():
-            signal.signal(sig, previous if previous is not None else signal.SIG_DFL)
-        self._previous = {}
-        return False
-
-    def agreed(self):
-        """Collective: the signal some rank received (0: none)."""
-        return self.mpi.allreduce(self.got, op=MPI.MAX)
-
-
-# MPI launchers give each rank a pseudo-terminal of its own, whatever mpiexec writes to
-LAUNCHER_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK")
-
-
-def stdout_is_terminal(stream=None):
-    """True when the stream reaches a terminal; under an MPI launcher the launcher's own
-    stdout decides (Linux /proc; otherwise False)."""
-    stream = stream or sys.stdout
-    try:
-        if not stream.isatty():
-            return False
-    except (AttributeError, ValueError):
-        return False
-    if any(k in os.environ for k in LAUNCHER_VARIABLES):
-        try:
-            target = os.readlink(f"/proc/{os.getppid()}/fd/1")
-        except OSError:
-            return False
-        return target.startswith(("/dev/pts/", "/dev/tty"))
-    return True
-
-
-def _clock(seconds):
-    if not np.isfinite(seconds):
-        return "?"
-    s = int(round(seconds))
-    if s >= 3600:
-        return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
-    return f"{s // 60}:{s % 60:02d}"
-
-
-class Progress:
-    """Progress of the time loop on rank 0.  output.progress null: on a terminal one line
-    rewritten with '\\r' (step/total, t, elapsed, ETA) at most twice a second, ended by a
-    newline; otherwise quiet.  true: a plain line every 10 % of a run longer than 5 s.
-    false: nothing."""
-
-    INTERVAL = 0.5  # s between live updates (and before the first)
-
-    def __init__(self, setting, rank, steps, first, say, t_start, stream=None):
-        self.stream = stream or sys.stdout
-        if rank != 0 or setting is False:
-            self.mode = None
-        elif setting is True:
-            self.mode = "lines"
-        else:
-            self.mode = "live" if stdout_is_terminal(self.stream) else None
-        self.steps, self.first, self.say, self.t_start = steps, first, say, t_start
-        self.every = max(steps // 10, 1)
-        self.t_loop = time.perf_counter()
-        self.shown = None  # time of the last live update
-        self.width = 0
-
-    def update(self, n, t, rows):
-        if self.mode is None:
-            return
-        now = time.perf_counter()
-        if self.mode == "lines":
-            if n % self.every == 0 and now - self.t_start > 5.0:
-                kin = f"  E_kin = {rows[-1]['kinetic']:.4e}" if rows else ""
-                self.say(f"  step {n}/{self.steps}  t = {t:.4g}{kin}  {now - self.t_start:.1f} s")
-            return
-        if now - (self.shown if self.shown is not None else self.t_loop) >= self.INTERVAL:
-            self._draw(n, t, now)
-
-    def _draw(self, n, t, now):
-        elapsed = now - self.t_loop
-        done = n - self.first
-        eta = elapsed / done * (self.steps - n) if done > 0 else float("nan")
-        text = (f"  step {n}/{self.steps} ({100.0 * n / self.steps:3.0f} %)  t = {t:.4g}  "
-                f"elapsed {_clock(elapsed)}  ETA {_clock(eta)}")
-        self.stream.write("\r" + text + " " * max(self.width - len(text), 0))
-        self.stream.flush()
-        self.width = len(text)
-        self.shown = now
-
-    def finish(self, n, t):
-        """End the live line (if one was shown) with the final state and a newline."""
-        if self.mode == "live" and self.shown is not None:
-            self._draw(n, t, time.perf_counter())
-            self.stream.write("\n")
-            self.stream.flush()
-            self.shown = None
 
 
 def _keep_earlier_fields(outdir, step, mpi):

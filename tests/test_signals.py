@@ -32,7 +32,7 @@ import pytest
 from conftest import CASES, ROOT, run_cli
 
 from hpm_petsc.io.state import read_particles
-from hpm_petsc.run import Progress
+from hpm_petsc.progress import Progress
 
 CASE = CASES / "conveyor_belt_small.yaml"
 OPTS = ["-heating_Q0", "5", "-heating_period", "40", "-output_plots", "false"]
