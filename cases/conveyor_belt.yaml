@@ -15,7 +15,10 @@ grid:
   order: 3
 physics: {g: 1.0, cp: 1.0, R: 1.0, kappa: 1.0, p0: 1.0}
 column: {pi_offset: 10.0, z_min: 0.25, z_start: 0.5, spacing: 0.25, per_cell: 4, z_end: 6.2341}
-smoothing: {alpha: 0.3927, levels: 5, rtol: 1.0e-10}
+# The smoother: the exact FFT-in-x + tridiagonal-in-z solve (a KSP preonly with a python PC;
+# equal to multigrid at rtol 1e-14 to 1e-12, 0.16 ms per solve); -smoothing_solver mg gives
+# the CG + geometric multigrid KSP (levels, rtol apply to it).
+smoothing: {alpha: 0.3927, levels: 5, rtol: 1.0e-10, solver: fft}
 heating:
   Q0: 1.0
   sigma: 0.5

@@ -315,6 +315,9 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
                                                      for k, v in probe_series.items()})
         if run.model.smoother is not None:
             summary["smoother_iterations_last"] = run.model.smoother.last_iterations
+            summary["smoother_solver"] = run.model.smoother.solver
+        if run.heating is not None:
+            summary["heating_splitting"] = getattr(run.stepper, "splitting", None)
         summary["peak_memory_mb_per_rank"] = mpi.allgather(peak_memory_mb())
         if mpi.rank == 0:
             with open(outdir / "summary.json", "w") as fh:

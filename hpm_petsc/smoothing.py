@@ -14,6 +14,17 @@ grid.da but a STAR stencil of width 1: grid.da (BOX, width 2) would preallocate 
 25/125-point pattern.  Global Vecs of grid.da are therefore valid arguments of apply().
 All solver options are under `prefix` (default "smooth_"); the defaults below are set only for
 options the user did not give (e.g. -smooth_ksp_type gmres -smooth_pc_type hypre work).
+
+`solver` (case key smoothing.solver, option -smoothing_solver) picks the method:
+    mg        the KSP above (CG + geometric MG, or whatever the -smooth_* options say), iterative;
+    fft       exact: KSP preonly + a PCSHELL, FFT in the periodic directions and a Thomas solve
+              in the wall direction (smoothing_fft.py); needs every direction but the last
+              periodic; reads no -smooth_* options;
+    cholesky  exact: KSP preonly + PCCHOLESKY on M, factorised once (PETSc's own, nested
+              dissection ordering, serially; MUMPS in parallel; MG if MUMPS is missing);
+              -smooth_pc_factor_* options apply;
+    auto      fft where the grid allows it, else mg.
+The exact solvers ignore rtol and the initial guess.
 """
 import numpy as np
 from petsc4py import PETSc
@@ -42,18 +53,46 @@ ONE_LEVEL_DEFAULTS = {
 }
 
 
+# smoothing.solver = cholesky: a direct factorisation, reused by every solve
+CHOLESKY_DEFAULTS = {
+    "ksp_type": "preonly",
+    "pc_type": "cholesky",
+    "pc_factor_mat_ordering_type": "nd",
+}
+SOLVERS = ("mg", "fft", "cholesky", "auto")
+
+
+def resolve_solver(solver, grid):
+    """The solver actually used: auto → fft or mg; cholesky in parallel without MUMPS → mg."""
+    from .smoothing_fft import fft_applicable
+    if solver not in SOLVERS:
+        raise ValueError(f"smoothing solver must be one of {', '.join(SOLVERS)} (got {solver!r})")
+    if solver == "auto":
+        return "fft" if fft_applicable(grid.periodic) else "mg"
+    if solver == "fft" and not fft_applicable(grid.periodic):
+        raise ValueError("smoothing.solver = fft needs every direction but the last periodic "
+                         f"(grid.periodic = {[bool(p) for p in grid.periodic]}): use mg or auto")
+    if (solver == "cholesky" and grid.comm.getSize() > 1
+            and not PETSc.Sys.hasExternalPackage("mumps")):
+        return "mg"
+    return solver
+
+
 class SmoothingFailed(Exception):
     """The smoothing KSP did not converge (same verdict on all ranks: the KSP is collective)."""
 
 
 class HelmholtzSmoother:
-    def __init__(self, grid, alpha, levels=1, rtol=1e-10, prefix="smooth_"):
+    def __init__(self, grid, alpha, levels=1, rtol=1e-10, prefix="smooth_", solver="mg"):
         alpha = float(alpha)
         if not alpha > 0.0:
             raise ValueError(f"HelmholtzSmoother needs alpha > 0 (got {alpha}); skip smoothing for 0")
         levels = int(levels)
         if levels < 1:
             raise ValueError(f"levels must be >= 1 (got {levels})")
+        self.solver = solver = resolve_solver(solver, grid)
+        if solver != "mg":
+            levels = 1  # no hierarchy
         for c, p in zip(grid.cells, grid.periodic):
             if c % (2 ** (levels - 1)):
                 raise ValueError(f"cells = {tuple(grid.cells)} not divisible by 2^(levels-1) = "
@@ -82,12 +121,21 @@ class HelmholtzSmoother:
         self.da = da
         self.mat = self._assemble()
         self._rhs = grid.global_vec()
+        if solver == "fft":
+            from .smoothing_fft import fft_ksp
+            self.ksp = fft_ksp(grid, self.mat, alpha, prefix)
+            return
 
         defaults = dict(MG_DEFAULTS if levels > 1 else ONE_LEVEL_DEFAULTS)
         if levels > 1:
             defaults["pc_mg_levels"] = str(levels)
         if grid.comm.getSize() == 1 and levels == 1:
             defaults = {"ksp_type": "cg", "pc_type": "icc"}
+        if solver == "cholesky":
+            defaults = dict(CHOLESKY_DEFAULTS)
+            if grid.comm.getSize() > 1:  # PETSc's own Cholesky is serial
+                defaults = {"ksp_type": "preonly", "pc_type": "cholesky",
+                            "pc_factor_mat_solver_type": "mumps"}
         opts = PETSc.Options()
         pc_type = opts.getString(prefix + "pc_type", defaults["pc_type"])
         if pc_type != defaults["pc_type"]:  # user's own preconditioner: none of our PC defaults
@@ -113,6 +161,8 @@ class HelmholtzSmoother:
                 inserted.append(name)
         try:
             ksp.setFromOptions()
+            if ksp.getType() == PETSc.KSP.Type.PREONLY:  # preonly refuses a nonzero guess
+                ksp.setInitialGuessNonzero(False)
             ksp.setUp()
         finally:
             for name in inserted:
@@ -198,5 +248,8 @@ class HelmholtzSmoother:
         return self._iterations
 
     def destroy(self):
+        if self.solver == "fft":
+            from .smoothing_fft import destroy_ksp
+            destroy_ksp(self.ksp)
         for obj in (self.ksp, self.mat, self._rhs, self.da):
             obj.destroy()

@@ -1,12 +1,22 @@
 """Benchmark of the paper-size conveyor belt (a benchmark, not a test).
 
 1. Time per step at 1 and 2 ranks, split by stage (from summary.json of short runs of
-   cases/conveyor_belt.yaml: 128², 241 152 particles, α = 0.3927, heating on), for the Strang
-   splitting (two force evaluations per step) and the lagged one (one).
-2. Compiled (numba) deposit / gather against a plain numpy implementation of the same
+   cases/conveyor_belt.yaml: 128², 239 104 particles, α = 0.3927), for
+     default   the case as it is: midpoint heating (one force evaluation), fft smoother
+     no_heat   the same with heating off (-heating_Q0 0: no heating work at all)
+     strang    -heating_splitting strang -smoothing_solver mg (the scheme before issue 9)
+     lagged    -heating_splitting lagged
+   interleaved: --repeat rounds over all configurations, the best ms/step of each kept.
+2. A triad (a = b + s·c, numba, 2²⁴ doubles) in the same process: the single-core streaming
+   bandwidth B, and the ratio ms/step ÷ (bytes per particle × particles ÷ B) with the
+   memory-traffic floor of one fused step, 144 bytes per particle heated (X, V, A read and
+   written: 96; m, θ read and θ written: 24; X, θ read again by the gather: 24) and 136
+   without heating (no θ write).
+3. Compiled (numba) deposit / gather against a plain numpy implementation of the same
    cubic-B-spline deposit (np.bincount) and gather (fancy indexing), checked to agree.
+4. --full: the whole 3000-step paper run at 2 ranks, wall time.
 
-    python scripts/bench_conveyor.py [--steps 200] [--ranks 1 2]
+    python scripts/bench_conveyor.py [--steps 200] [--ranks 1 2] [--repeat 3] [--full]
 Prints tables and writes output/bench_conveyor.json.
 """
 import argparse
@@ -25,19 +35,31 @@ ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIR
 sys.path.insert(0, str(ROOT))
 
 
-def run_case(np_, steps, splitting, out):
+CONFIGS = {
+    "default": [],
+    "no_heat": ["-heating_Q0", "0"],
+    "strang": ["-heating_splitting", "strang", "-smoothing_solver", "mg"],
+    "lagged": ["-heating_splitting", "lagged"],
+}
+BYTES = {True: 144, False: 136}  # per particle per step, heated / not (see the docstring)
+
+
+def run_case(np_, steps, config, out, extra=()):
     cmd = [sys.executable, "-m", "hpm_petsc", str(ROOT / "cases" / "conveyor_belt.yaml"),
            "-time_steps", str(steps), "-output_dir", str(out), "-output_plots", "false",
            "-output_field_times", "[]", "-output_progress", "false", "-output_every",
-           str(steps), "-heating_splitting", splitting]
+           str(steps), *CONFIGS[config], *extra]
     if np_ > 1:
         cmd = ["mpiexec", "-n", str(np_)] + cmd
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=ENV)
     if res.returncode:
         raise SystemExit(f"bench_conveyor: run failed: {res.stderr.strip()[-500:]}")
     s = json.loads((out / "summary.json").read_text())
-    return dict(ranks=np_, splitting=splitting, steps=steps, particles=s["particles"],
-                ms_per_step=1e3 * s["time_per_step_s"],
+    return dict(ranks=np_, config=config, steps=steps, particles=s["particles"],
+                ms_per_step=1e3 * s["time_per_step_s"], wall_time_s=s["wall_time_s"],
+                kinetic_energy_ratio=s["kinetic_energy_final"] / max(s["kinetic_energy_max"],
+                                                                     1e-300),
+                splitting=s.get("heating_splitting"), solver=s.get("smoother_solver"),
                 stage_ms_per_step={k: 1e3 * v / steps for k, v in s["stage_times_s"].items()},
                 smoother_iterations_last=s.get("smoother_iterations_last"))
 
@@ -119,24 +141,70 @@ def kernel_speedup(reps=10):
                 numpy_deposit_plus_gather_ms=t_np, speedup=t_np / (t_dep + t_gat))
 
 
+def triad_bandwidth(n=1 << 24, reps=7):
+    """Single-core streaming bandwidth (bytes/s) of a = b + s·c (3 × 8 bytes per element)."""
+    import numba
+
+    @numba.njit(cache=False)
+    def triad(a, b, c, s):
+        for i in range(a.shape[0]):
+            a[i] = b[i] + s * c[i]
+
+    a, b, c = np.zeros(n), np.ones(n), np.full(n, 2.0)
+    triad(a, b, c, 0.5)
+    best = min(_timed(lambda: triad(a, b, c, 0.5)) for _ in range(reps))
+    return 24.0 * n / best
+
+
+def _timed(fn):
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--configs", nargs="+", default=list(CONFIGS))
+    ap.add_argument("--full", action="store_true", help="also the 3000-step run at 2 ranks")
     args = ap.parse_args()
     out = ROOT / "output" / "bench_conveyor"
     out.mkdir(parents=True, exist_ok=True)
-    result = dict(kernels=kernel_speedup(), runs=[])
+    bw = triad_bandwidth()
+    result = dict(kernels=kernel_speedup(), triad_GB_s=bw / 1e9, runs=[])
     k = result["kernels"]
     print(f"kernels ({k['particles']} particles, 128²): numba deposit {k['numba_deposit_ms']:.2f} ms,"
           f" gather {k['numba_gather_ms']:.2f} ms; numpy (bincount) deposit+gather "
           f"{k['numpy_deposit_plus_gather_ms']:.1f} ms; speed-up {k['speedup']:.1f}×")
-    for splitting in ("strang", "lagged"):
-        for n in args.ranks:
-            r = run_case(n, args.steps, splitting, out / f"{splitting}_np{n}")
-            result["runs"].append(r)
-            stages = ", ".join(f"{a} {b:.2f}" for a, b in r["stage_ms_per_step"].items())
-            print(f"{splitting:7s} {n} rank(s): {r['ms_per_step']:.1f} ms/step  [{stages}]")
+    print(f"triad: {bw / 1e9:.1f} GB/s (one core)")
+    best = {}
+    for rnd in range(args.repeat):  # interleaved rounds: machine noise hits all alike
+        for config in args.configs:
+            for n in args.ranks:
+                r = run_case(n, args.steps, config, out / f"{config}_np{n}")
+                key = (config, n)
+                if key not in best or r["ms_per_step"] < best[key]["ms_per_step"]:
+                    best[key] = r
+    print(f"{'config':8s} {'ranks':>5s} {'ms/step':>8s} {'floor ms':>8s} {'ratio':>6s}  stages (ms/step)")
+    for (config, n), r in sorted(best.items(), key=lambda kv: (list(CONFIGS).index(kv[0][0]),
+                                                               kv[0][1])):
+        heated = config != "no_heat"
+        floor_ms = 1e3 * BYTES[heated] * r["particles"] / (n * bw)  # n cores stream n× B
+        r["floor_ms_per_step"] = floor_ms
+        r["ratio_to_floor"] = r["ms_per_step"] / floor_ms
+        result["runs"].append(r)
+        stages = ", ".join(f"{a} {b:.2f}" for a, b in r["stage_ms_per_step"].items())
+        print(f"{config:8s} {n:5d} {r['ms_per_step']:8.2f} {floor_ms:8.2f} "
+              f"{r['ratio_to_floor']:6.2f}  [{stages}]")
+    if args.full:
+        r = run_case(2, 3000, "default", out / "full_np2",
+                     extra=["-output_every", "10"])
+        result["full_run_np2"] = r
+        print(f"full paper run (3000 steps, 2 ranks): {r['wall_time_s']:.1f} s wall, "
+              f"{r['ms_per_step']:.2f} ms/step, E_kin(30)/max E_kin = "
+              f"{r['kinetic_energy_ratio']:.4e}")
     path = ROOT / "output" / "bench_conveyor.json"
     path.write_text(json.dumps(result, indent=2))
     print(f"wrote {path}")

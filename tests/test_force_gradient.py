@@ -34,6 +34,10 @@ CASES = {
     "2D slice, smoothing": ("conveyor_belt_small.yaml", dict(heating_Q0=0, smoothing_rtol=1e-14)),
     "3D, smoothing": ("rotating_conveyor_belt_small.yaml", dict(heating_Q0=0, rotation_f0=0,
                                                                  smoothing_rtol=1e-14)),
+    "2D slice, fft smoothing": ("conveyor_belt_small.yaml", dict(heating_Q0=0,
+                                                                 smoothing_solver="fft")),
+    "3D, fft smoothing": ("rotating_conveyor_belt_small.yaml", dict(heating_Q0=0, rotation_f0=0,
+                                                                    smoothing_solver="fft")),
 }
 
 

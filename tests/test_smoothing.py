@@ -1,4 +1,5 @@
-"""HelmholtzSmoother: µ̃ = (1 − α²∇²)⁻¹ µ with M = Γ(I − α²L), geometric MG.
+"""HelmholtzSmoother: µ̃ = (1 − α²∇²)⁻¹ µ with M = Γ(I − α²L): geometric MG and the exact
+solvers (fft: FFT + Thomas, cholesky).
 
 Runs serially and under mpiexec -n 2 / -n 3 (all tests are in-process on PETSc.COMM_WORLD)."""
 import numpy as np
@@ -6,7 +7,7 @@ import pytest
 
 from conftest import PETSc, parallel_only
 from hpm_petsc.grid import Grid
-from hpm_petsc.smoothing import HelmholtzSmoother
+from hpm_petsc.smoothing import HelmholtzSmoother, resolve_solver
 
 TWO_PI = 2.0 * np.pi
 
@@ -24,11 +25,11 @@ def fill(grid, fn):
     return v
 
 
-def hash_field(grid):
+def hash_field(grid, salt=0.0):
     """Deterministic pseudo-random field in [0.5, 1.5) from the global node indices."""
     def fn(*coords):
         idx = [np.rint((c - grid.lower[a]) / grid.h[a]) for a, c in enumerate(coords)]
-        s = sum((12.9898 + 7.1 * a) * i for a, i in enumerate(idx)) + 0.0 * sum(coords)
+        s = sum((12.9898 + 7.1 * a + salt) * i for a, i in enumerate(idx)) + 0.0 * sum(coords)
         return 0.5 + np.mod(np.sin(s) * 43758.5453, 1.0)
     return fill(grid, fn)
 
@@ -279,5 +280,165 @@ def test_parallel_matches_serial(cells, periodic, levels):
     err = np.max(np.abs(mine - full[sl]), initial=0.0)
     err = grid.comm.tompi4py().allreduce(float(err), op=_max())
     assert err <= 1e-10 * np.max(np.abs(full))
+    grid.destroy()
+    ref.destroy()
+
+
+# -- 7. exact solvers: fft (FFT + Thomas) and cholesky ----------------------------------
+EXACT_GRIDS = [  # cells, periodic, MG levels of the reference
+    ([48], [0], 4),
+    ([32], [1], 3),
+    ([64, 32], [1, 0], 4),
+    ([32, 16], [1, 1], 3),
+    ([16, 16, 8], [1, 1, 0], 2),
+]
+
+
+@pytest.mark.parametrize("solver", ["fft", "cholesky"])
+@pytest.mark.parametrize("cells,periodic,levels", EXACT_GRIDS)
+def test_exact_solver_matches_mg(cells, periodic, levels, solver):
+    grid = make_grid(cells, periodic, upper=[TWO_PI, 5.0, 3.0][:len(cells)])
+    src = hash_field(grid)
+    ref = HelmholtzSmoother(grid, 0.45, levels=levels, rtol=1e-14)
+    want = smooth(ref, grid, src)
+    sm = HelmholtzSmoother(grid, 0.45, levels=levels, solver=solver)
+    assert sm.solver == solver and sm.ksp.getType() == "preonly"
+    got = smooth(sm, grid, src, guess=hash_field(grid, salt=1.0))  # the guess is ignored
+    assert max_rel_err(grid, got, want) <= 1e-12
+    assert sm.last_iterations == 1
+    # the residual of M x = Γ b itself, relative to |M| |x|
+    r, rhs = grid.global_vec(), grid.global_vec()
+    sm.mat.mult(got, r)
+    rhs.pointwiseMult(grid.gamma, src)
+    r.axpy(-1.0, rhs)
+    inf = PETSc.NormType.INFINITY
+    assert r.norm(inf) <= 1e-14 * sm.mat.norm(inf) * got.norm(inf)
+    for obj in (r, rhs, sm, ref, grid):
+        obj.destroy()
+
+
+@pytest.mark.parametrize("solver", ["fft", "cholesky"])
+@pytest.mark.parametrize("cells,periodic,upper,ks", [
+    ([32, 16], [1, 0], [TWO_PI, 3.0], (2, 3)),
+    ([32, 16], [1, 0], [TWO_PI, 3.0], (0, 16)),   # z Nyquist mode
+    ([16], [0], [2.5], (5,)),
+    ([8, 8, 8], [1, 1, 0], [TWO_PI, TWO_PI, 2.0], (1, 4, 2)),
+    ([24, 12], [1, 1], [TWO_PI, TWO_PI], (5, 6)),
+])
+def test_exact_solver_eigenmode(cells, periodic, upper, ks, solver):
+    grid = make_grid(cells, periodic, upper)
+    alpha = 0.4
+    sm = HelmholtzSmoother(grid, alpha, solver=solver)
+    src = mode(grid, ks)
+    out = smooth(sm, grid, src)
+    want = src.duplicate()
+    src.copy(want)
+    want.scale(1.0 / (1.0 + alpha ** 2 * wall_symbol(grid, ks)))
+    assert max_rel_err(grid, out, want) <= 1e-13
+    sm.destroy()
+    grid.destroy()
+
+
+@pytest.mark.parametrize("solver", ["fft", "cholesky"])
+@pytest.mark.parametrize("cells,periodic", [([40], [0]), ([64, 32], [1, 0]),
+                                            ([16, 16, 8], [1, 1, 0])])
+def test_exact_gamma_smoother_symmetric(cells, periodic, solver):
+    """<ΓAu, w> = <u, ΓAw> to 1e-14 relative, and Σγ Au = Σγ u."""
+    grid = make_grid(cells, periodic)
+    sm = HelmholtzSmoother(grid, 0.5, solver=solver)
+    u, w = hash_field(grid), hash_field(grid, salt=3.3)
+    au, aw = smooth(sm, grid, u), smooth(sm, grid, w)
+    assert abs(grid.gamma.dot(au) - grid.gamma.dot(u)) <= 1e-14 * grid.gamma.dot(u)
+    au.pointwiseMult(au, grid.gamma)
+    aw.pointwiseMult(aw, grid.gamma)
+    lhs, rhs = au.dot(w), u.dot(aw)
+    assert abs(lhs - rhs) <= 1e-14 * max(abs(lhs), abs(rhs))
+    sm.destroy()
+    grid.destroy()
+
+
+def test_solver_selection():
+    walls_z = make_grid([32, 16], [1, 0])
+    walls_yz = make_grid([16, 8, 8], [1, 0, 0])
+    assert resolve_solver("auto", walls_z) == "fft"
+    assert resolve_solver("auto", walls_yz) == "mg"
+    assert resolve_solver("mg", walls_yz) == "mg"
+    with pytest.raises(ValueError, match="smoothing.solver = fft"):
+        HelmholtzSmoother(walls_yz, 0.4, solver="fft")
+    with pytest.raises(ValueError, match="one of"):
+        HelmholtzSmoother(walls_z, 0.4, solver="lu")
+    sm = HelmholtzSmoother(walls_z, 0.4, levels=3, solver="auto")
+    assert sm.solver == "fft" and sm.ksp.getPC().getType() == "python"
+    sm.destroy()
+    sm = HelmholtzSmoother(walls_yz, 0.4, levels=2, solver="auto")
+    assert sm.solver == "mg" and sm.ksp.getPC().getType() == "mg"
+    sm.destroy()
+    walls_z.destroy()
+    walls_yz.destroy()
+
+
+def test_cholesky_options():
+    grid = make_grid([32, 16], [1, 0])
+    opts = PETSc.Options()
+    sm = HelmholtzSmoother(grid, 0.4, solver="cholesky")
+    pc = sm.ksp.getPC()
+    assert pc.getType() == "cholesky"
+    if grid.comm.getSize() > 1:
+        assert pc.getFactorSolverType() == "mumps"
+    for name in ("smooth_ksp_type", "smooth_pc_type", "smooth_pc_factor_mat_ordering_type",
+                 "smooth_pc_factor_mat_solver_type"):
+        assert not opts.hasName(name)
+    sm.destroy()
+    opts.setValue("smooth_pc_factor_mat_solver_type", "mumps")
+    try:
+        sm = HelmholtzSmoother(grid, 0.4, solver="cholesky")
+    finally:
+        opts.delValue("smooth_pc_factor_mat_solver_type")
+    assert sm.ksp.getPC().getFactorSolverType() == "mumps"
+    sm.destroy()
+    grid.destroy()
+
+
+@pytest.mark.parametrize("overrides,ok", [
+    (dict(smoothing_solver="fft"), True),
+    (dict(smoothing_solver="auto"), True),
+    (dict(smoothing_solver="fft", grid_periodic="[false, false]"), False),
+    (dict(smoothing_solver="fft", grid_periodic="[false, false]", smoothing_alpha=0), True),
+])
+def test_case_key(overrides, ok):
+    from conftest import load
+    from hpm_petsc.errors import CaseError
+    if ok:
+        assert load("conveyor_belt_small.yaml", **overrides).smoothing.solver \
+            == overrides["smoothing_solver"]
+        return
+    with pytest.raises(CaseError) as info:
+        load("conveyor_belt_small.yaml", **overrides)
+    assert info.value.key == "-smoothing_solver"  # (the override named as given)
+    assert "every direction but the last periodic" in str(info.value)
+
+
+@pytest.mark.parametrize("solver", ["fft", "cholesky"])
+@pytest.mark.parametrize("cells,periodic", [([128, 128], [1, 0]), ([16, 8, 8], [1, 1, 0]),
+                                            ([96], [0])])
+@parallel_only
+def test_exact_parallel_matches_serial(cells, periodic, solver):
+    """fft: every rank solves the gathered field as one rank would (the same answer)."""
+    grid = make_grid(cells, periodic)
+    ref = make_grid(cells, periodic, comm=PETSc.COMM_SELF)
+    results = []
+    for g in (grid, ref):
+        sm = HelmholtzSmoother(g, 0.45, solver=solver)
+        results.append(smooth(sm, g, hash_field(g)))
+        sm.destroy()
+    full = ref.owned(results[1])
+    sl = tuple(slice(s, e) for s, e in reversed(grid.ranges))
+    mine = grid.owned(results[0])
+    err = np.max(np.abs(mine - full[sl]), initial=0.0)
+    err = grid.comm.tompi4py().allreduce(float(err), op=_max())
+    if solver == "fft":
+        assert err == 0.0  # the same computation on the same gathered field
+    else:
+        assert err <= 1e-13 * np.max(np.abs(full))
     grid.destroy()
     ref.destroy()

@@ -137,6 +137,11 @@ class SmoothingSection(Section):
     consistent: bool = Field(True, description="apply the smoother a second time, to π, so the "
                                                "force is the exact gradient of E (false: for "
                                                "the energy study only)")
+    solver: Literal["mg", "fft", "cholesky", "auto"] = Field(
+        "mg", description="mg: CG + geometric MG (-smooth_* options); fft: exact, FFT in the "
+                          "periodic directions + tridiagonal solve in z (every direction but the "
+                          "last periodic); cholesky: exact, factorised once (MUMPS in parallel); "
+                          "auto: fft where the grid allows it, else mg")
 
 
 class HeatingSection(Section):
@@ -152,9 +157,11 @@ class HeatingSection(Section):
     period: Positive = Field(30.0, description="activation period T")
     profile: Literal["sin2", "bump"] = Field(
         "sin2", description="s(t): sin²(πt/T) on [0, T] or a C∞ bump; zero after T")
-    splitting: Literal["strang", "lagged"] = Field(
-        "strang", description="strang: force re-evaluated after heating (2 per step); "
-                              "lagged: one force evaluation per step")
+    splitting: Literal["midpoint", "strang", "lagged"] = Field(
+        "midpoint", description="midpoint: heating at mid-drift, fused into the deposit (one "
+                                "force evaluation per step, second order; Störmer–Verlet); "
+                                "strang: force re-evaluated after heating (2 per step); "
+                                "lagged: one force evaluation per step, first order")
 
 
 class IntegratorSection(Section):
@@ -228,6 +235,10 @@ class HPMCase(Section):
             for a, xa in enumerate(p.x):
                 if not g.lower[a] <= xa < g.upper[a]:
                     raise KeyedValueError(f"probes.{n}.x.{a}", "probe outside the grid")
+        if (self.smoothing.solver == "fft" and self.smoothing.alpha > 0.0
+                and not all(g.periodic[:-1])):
+            raise KeyedValueError("smoothing.solver", "fft needs every direction but the last "
+                                  "periodic (grid.periodic): use mg, cholesky or auto")
         lv = self.smoothing.levels
         for a in range(d):
             if g.cells[a] % (2 ** (lv - 1)) != 0:

@@ -10,7 +10,8 @@ count is bit-identical to the run that was not interrupted:
   /grid/<vec>          the model's grid Vecs in natural node order (PETSc HDF5 viewer):
                        mu_raw, mu, pi, pi_smooth (the smoother's warm starts: its KSP starts
                        from the destination Vec), pi_star, correction (the balance correction
-                       c) — those the case has
+                       c), pi_star_prev (π* of the evaluation before: the midpoint heating's
+                       extrapolation) — those the case has
   /case                the validated case (model_dump) as JSON
   attributes           format, version, step, time, dt, ranks, ownership (the DMDA's ownership
                        ranges, JSON), the stepper's stale / opened / migrated, energy_initial,
@@ -42,7 +43,7 @@ from .state import all_fields, load_fields, view_fields
 NAME = "checkpoint.h5"
 FORMAT = "hpm_petsc checkpoint"
 VERSION = 1
-MODEL_VECS = ("mu_raw", "mu", "pi", "pi_smooth", "pi_star", "correction")
+MODEL_VECS = ("mu_raw", "mu", "pi", "pi_smooth", "pi_star", "correction", "pi_star_prev")
 ATTRS = ("step", "time", "dt", "ranks", "ownership", "stale", "opened", "migrated",
          "energy_initial", "energy_balanced", "energy_scale", "mass_initial",
          "diagnostics_rows", "probe_rows", "replay", "particle_fields", "grid_vecs")
@@ -88,10 +89,13 @@ def expected_fields(case):
 
 def expected_vecs(case):
     """The model Vecs of this case in MODEL_VECS order (physics/hpm.py: µ̃ and Aπ exist only
-    with a smoother, c only with the balance correction)."""
+    with a smoother, c only with the balance correction, the previous π* only with the
+    midpoint heating of stepping/base.py)."""
     smoothed = case.smoothing.alpha > 0.0
+    midpoint = (case.integrator.name == "verlet" and case.heating.splitting == "midpoint"
+                and case.heating.Q0 != 0.0)
     have = dict(mu_raw=True, mu=smoothed, pi=True, pi_smooth=smoothed, pi_star=True,
-                correction=bool(case.column.balance_correction))
+                correction=bool(case.column.balance_correction), pi_star_prev=midpoint)
     return [n for n in MODEL_VECS if have[n]]
 
 

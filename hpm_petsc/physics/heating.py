@@ -9,6 +9,8 @@ Distances are taken periodically in periodic directions.
 import numba
 import numpy as np
 
+from ..kernels.heat_deposit import heat_deposit, heat_exponents
+
 
 class ConveyorBelt:
     def __init__(self, section, grid):
@@ -20,6 +22,8 @@ class ConveyorBelt:
         self.profile_name = section.profile
         self.length = grid.upper - grid.lower
         self.periodic = grid.periodic.astype(bool)
+        self._iperiodic = grid.periodic.astype(np.int64)
+        self._G = np.zeros(0)
 
     def profile(self, t):
         T = self.T
@@ -41,6 +45,24 @@ class ConveyorBelt:
             return -1
         return _heat(theta, X, pi_p, h * self.Q0 * s, self.heat, self.cool,
                      1.0 / (2.0 * self.sigma ** 2), self.length, self.periodic.astype(np.int64))
+
+
+    def heat_deposit(self, X, V, vmap, m, theta, scale, P, h, t, geometry, out):
+        """The midpoint heating of one step fused with the deposit (kernels/heat_deposit.py):
+        θ_k += h [f − (h/2) V·∇f](X_k), f = Q(·, t)/P, then out += scale·m·θ ψ.  t is the
+        step's midpoint time, P the ghosted local array of the extrapolated π*.
+        Returns (−1, 0) or (first bad particle, 1 off the array | 2 P ≤ 0)."""
+        n = X.shape[0]
+        if self._G.shape[0] != 2 * n:
+            self._G = np.zeros(2 * n)
+        inv2s2 = 1.0 / (2.0 * self.sigma ** 2)
+        heat_exponents(X, self.heat, self.cool, inv2s2, self.length, self._iperiodic, self._G)
+        np.exp(self._G, out=self._G)  # numpy's vectorised exp (libm's is ~10× slower here)
+        status = np.zeros(1, dtype=np.int64)
+        k = heat_deposit(X, V, vmap, m, theta, scale, self._G, self.Q0 * self.profile(t), h,
+                         self.heat, self.cool, 2.0 * inv2s2, self.length, self._iperiodic, P,
+                         *geometry, out, status)
+        return k, int(status[0])
 
 
 @numba.njit(cache=True)

@@ -13,6 +13,16 @@ H(Δt).  `strang` re-evaluates the force after each heating substep that changed
 evaluations per step while heating is on); `lagged` keeps the force of the previous
 evaluation for the opening kick (one evaluation; first order in the heating term).
 
+`midpoint` (the default; Störmer–Verlet only) puts the heating in the middle of the step
+instead: K(Δt/2) D(Δt/2) H(Δt) D(Δt/2) K(Δt/2), a symmetric composition, so second order with
+one force evaluation.  H(Δt) at the mid-drift positions X^{n+1/2} and time t^{n+1/2} is
+evaluated at X^{n+1} by one Taylor step back along the drift velocity,
+f(X^{n+1/2}) = f(X^{n+1}) − (Δt/2) v^{n+1/2}·∇f + O(Δt²), f = Q/π*, with π* at t^{n+1/2}
+extrapolated on the grid, P = 1.5 π*^n − 0.5 π*^{n−1} (O(Δt²); P = π*^0 in the first step):
+each term's error is O(Δt³) per step.  The update is fused into the deposit of the one force
+evaluation (kernels/heat_deposit.py: same spline weights), so heating costs one extra
+field read per particle and no substep of its own; θ between steps is θ^n (no opened half).
+
 Restarts (io/checkpoint.py) store and restore `state()`: the heating flags `stale` and
 `_opened` and the migration count; a resumed stepper starts with `start(force=False)` (the
 accelerations are restored, not recomputed).  A checkpoint taken at a run's last step holds the
@@ -23,7 +33,7 @@ import numpy as np
 from mpi4py import MPI
 
 from ..errors import SimulationError
-from ..physics.hpm import ParticleOffGrid
+from ..physics.hpm import NonPositiveExner, ParticleOffGrid
 from ..smoothing import SmoothingFailed
 from ..swarm import OutsideGrid
 
@@ -46,6 +56,11 @@ class Stepper:
         self._opened = False  # the next step's opening H(Δt/2) was applied already
         self.comm = self.grid.comm.tompi4py()
         self.migrated = 0  # particles sent to another rank, summed over the run
+        self.midpoint = splitting == "midpoint" and heating is not None
+        if self.midpoint:
+            model.pi_star_prev = self.grid.global_vec()  # checkpointed with the model's Vecs
+            self._P = self.grid.global_vec()
+            self._P_local = self.grid.da.createLocalVec()
 
     def warm_up(self):
         """Load the compiled kernels of the step (so the first step's timing is a step's)."""
@@ -59,6 +74,8 @@ class Stepper:
             self.heating.update(np.zeros(0), empty, np.zeros(0), 0.0, 0.5 * self.heating.T)
         if force:
             self.force(0, 0.0)
+            if self.midpoint:
+                self.model.pi_star.copy(self.model.pi_star_prev)  # P = π*^0 in the first step
 
     def state(self):
         """What the next step depends on besides the particles and the model's Vecs."""
@@ -88,6 +105,11 @@ class Stepper:
         on_open (last step only): called with the state a run that goes on would have after
         this step (the closing and the next opening half applied as one H(Δt)); then θ is put
         back and the closing H(Δt/2) alone applied, exactly as without on_open."""
+        if self.midpoint:  # the heating is inside advance (fused into the deposit)
+            self.advance(n, t)
+            if on_open is not None:
+                on_open()
+            return
         heating = self.heating is not None and (self.heating.active(t) or
                                                 self.heating.active(t + self.dt))
         if heating and not self._opened:
@@ -137,11 +159,36 @@ class Stepper:
         with self.timers("migrate"):
             self.migrated += self.particles.migrate()
 
-    def force(self, n, t):
-        """model.accelerations() with every failure agreed on by all ranks."""
+    def midpoint_heat(self, t):
+        """For the force evaluation that ends the step from t (midpoint splitting): the fused
+        heating callable for model.accelerations, or None when Q(t + Δt/2) = 0.  Collective
+        (ghost update of P); moves π*^n into pi_star_prev for the next step."""
+        if not self.midpoint:
+            return None
+        model, tm = self.model, t + 0.5 * self.dt
+        heat = None
+        if self.heating.active(tm):
+            P = self._P
+            model.pi_star.copy(P)
+            P.scale(1.5)
+            P.axpy(-0.5, model.pi_star_prev)  # π* at t^{n+1/2}, O(Δt²)
+            self.grid.to_local(P, self._P_local)
+            Pl = self._P_local.getArray(readonly=True)
+            geometry = self.grid.kernel_args()
+            vmap, h, heating = self.vmap, self.dt, self.heating
+
+            def heat(X, V, m, th, scale, out):
+                return heating.heat_deposit(X, V, vmap, m, th, scale, Pl, h, tm, geometry, out)
+        model.pi_star.copy(model.pi_star_prev)
+        return heat
+
+    def force(self, n, t, heat=None):
+        """model.accelerations(heat) with every failure agreed on by all ranks."""
         bad, cause = None, CFL_CAUSE
         try:
-            self.model.accelerations()
+            self.model.accelerations(heat)
+        except NonPositiveExner as exc:
+            bad = f"non-positive Exner function at {exc.where} in the heating"
         except (ParticleOffGrid, OutsideGrid) as exc:
             bad = f"particle {getattr(exc, 'where', '')} outside this rank's grid"
         except SmoothingFailed as exc:  # not RuntimeError: that would catch PETSc.Error too

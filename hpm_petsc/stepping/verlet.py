@@ -7,7 +7,8 @@
 Symplectic and time-reversible, so the modified energy of physics/hpm.py is conserved to
 O(Δt²) with no drift.  With rotation the drift is the Coriolis drift of stepping/rotation.py
 (still one force evaluation, symmetric, symplectic for the magnetic two-form); without it the
-kick and drift are one fused pass.
+kick and drift are one fused pass.  The midpoint heating (stepping/base.py) is fused into the
+deposit of the force evaluation at X^{n+1}.
 """
 import numpy as np
 
@@ -50,7 +51,7 @@ class StormerVerlet(Stepper):
                            f"{np.array2string(V[k], precision=4)} left the grid in one step")
         self.agree(bad, n + 1, t + self.dt)
         self.migrate()
-        self.force(n + 1, t + self.dt)
+        self.force(n + 1, t + self.dt, heat=self.midpoint_heat(t))
         with self.timers("push"):
             with self.particles.fields("V", "A") as (V, A):
                 push.kick(V, A, half, self.vmap)
