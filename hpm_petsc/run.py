@@ -31,7 +31,7 @@ from .physics.hpm import HPMModel
 from .profiling import Timers, stage
 from .progress import Progress
 from .scenes import scene_for
-from .stepping import extra_fields, make_rotation, make_stepper
+from .stepping import extra_fields, extra_scalar_fields, make_rotation, make_stepper
 from .swarm import Particles
 
 
@@ -47,7 +47,7 @@ class Run:
         g = case.grid
         self.grid = Grid(comm, g.lower, g.upper, g.cells, g.periodic, g.order)
         self.particles = Particles(self.grid, case.velocity_dim,
-                                   extra_fields(case.integrator.name))
+                                   extra_fields(case.integrator.name), extra_scalar_fields(case))
         self.model = HPMModel(self.grid, self.particles, case.physics, self.timers,
                               smoothing=case.smoothing)
         self.rotation = make_rotation(case, self.grid)

@@ -28,11 +28,12 @@ class OutsideGrid(Exception):
 
 
 class Particles:
-    def __init__(self, grid, vdim=None, extra_vector_fields=()):
+    def __init__(self, grid, vdim=None, extra_vector_fields=(), extra_scalar_fields=()):
         self.grid = grid
         self.dim = grid.dim
         self.vdim = int(vdim or grid.dim)
         self.vector_fields = VECTOR_FIELDS + tuple(extra_vector_fields)
+        self.scalar_fields = SCALAR_FIELDS + tuple(extra_scalar_fields)
         self._width = {name: self.dim for name in self.vector_fields}
         self._width["V"] = self.vdim
         sw = PETSc.DMSwarm().create(comm=grid.comm)
@@ -41,7 +42,7 @@ class Particles:
         sw.initializeFieldRegister()
         for name in self.vector_fields:
             sw.registerField(name, self._width[name])
-        for name in SCALAR_FIELDS + (ID_FIELD,):
+        for name in self.scalar_fields + (ID_FIELD,):
             sw.registerField(name, 1)
         sw.finalizeFieldRegister()
         sw.setLocalSizes(0, 16)

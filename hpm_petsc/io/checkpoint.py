@@ -4,14 +4,13 @@ A checkpoint holds everything the next step depends on, so that a restart at the
 count is bit-identical to the run that was not interrupted:
 
   /particles/<field>   every swarm field (X, V, A, the integrator's extra vector fields, mass,
-                       theta, gid) of global length, each rank's particles in its local order,
+                       theta, the midpoint heating's pi_p and pi_p_prev, gid) of global length, each rank's particles in its local order,
                        ranks in order (PETSc HDF5 viewer; vector fields (N, d))
   /local_counts        (ranks,) particles per rank at the checkpoint
   /grid/<vec>          the model's grid Vecs in natural node order (PETSc HDF5 viewer):
                        mu_raw, mu, pi, pi_smooth (the smoother's warm starts: its KSP starts
                        from the destination Vec), pi_star, correction (the balance correction
-                       c), pi_star_prev (π* of the evaluation before: the midpoint heating's
-                       extrapolation) — those the case has
+                       c) — those the case has
   /case                the validated case (model_dump) as JSON
   attributes           format, version, step, time, dt, ranks, ownership (the DMDA's ownership
                        ranges, JSON), the stepper's stale / opened / migrated, energy_initial,
@@ -43,7 +42,7 @@ from .state import all_fields, load_fields, view_fields
 NAME = "checkpoint.h5"
 FORMAT = "hpm_petsc checkpoint"
 VERSION = 1
-MODEL_VECS = ("mu_raw", "mu", "pi", "pi_smooth", "pi_star", "correction", "pi_star_prev")
+MODEL_VECS = ("mu_raw", "mu", "pi", "pi_smooth", "pi_star", "correction")
 ATTRS = ("step", "time", "dt", "ranks", "ownership", "stale", "opened", "migrated",
          "energy_initial", "energy_balanced", "energy_scale", "mass_initial",
          "diagnostics_rows", "probe_rows", "replay", "particle_fields", "grid_vecs")
@@ -80,22 +79,20 @@ def _differences(a, b, prefix=""):
 
 def expected_fields(case):
     """(name, width) of the swarm fields a run of this case has (as swarm.Particles makes them)."""
-    from ..stepping import extra_fields
+    from ..stepping import extra_fields, extra_scalar_fields
     d = len(case.grid.cells)
     vector = ("X", "V", "A") + tuple(extra_fields(case.integrator.name))
+    scalar = ("mass", "theta") + tuple(extra_scalar_fields(case))
     return [(n, case.velocity_dim if n == "V" else d) for n in vector] + \
-        [("mass", 1), ("theta", 1), ("gid", 1)]
+        [(n, 1) for n in scalar] + [("gid", 1)]
 
 
 def expected_vecs(case):
     """The model Vecs of this case in MODEL_VECS order (physics/hpm.py: µ̃ and Aπ exist only
-    with a smoother, c only with the balance correction, the previous π* only with the
-    midpoint heating of stepping/base.py)."""
+    with a smoother, c only with the balance correction)."""
     smoothed = case.smoothing.alpha > 0.0
-    midpoint = (case.integrator.name == "verlet" and case.heating.splitting == "midpoint"
-                and case.heating.Q0 != 0.0)
     have = dict(mu_raw=True, mu=smoothed, pi=True, pi_smooth=smoothed, pi_star=True,
-                correction=bool(case.column.balance_correction), pi_star_prev=midpoint)
+                correction=bool(case.column.balance_correction))
     return [n for n in MODEL_VECS if have[n]]
 
 

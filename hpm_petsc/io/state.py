@@ -14,8 +14,8 @@ FIELDS = ("X", "V", "mass", "theta", "gid")
 
 def all_fields(particles):
     """Every field of the swarm that a restart needs: X, V, A, the integrator's extra vector
-    fields, mass, θ, gid."""
-    return tuple(particles.vector_fields) + ("mass", "theta", "gid")
+    fields, mass, θ, the stepper's extra scalar fields, gid."""
+    return tuple(particles.vector_fields) + tuple(particles.scalar_fields) + ("gid",)
 
 
 def view_fields(viewer, particles, names):

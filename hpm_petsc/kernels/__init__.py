@@ -10,6 +10,7 @@ particle_mesh.py):
     deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out)            out += Σ q ψ
     accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A)
                                                              A = −θ Σ field ∇ψ − g e_z
+    accelerations_value(..., A, val)        the same, and val = Σ field ψ (same weights)
     interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val)    Σ field ψ
     gradient(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, grad)      Σ field ∇ψ
     second_z(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val)       Σ field ∂²_Z ψ
@@ -21,17 +22,20 @@ from collections import namedtuple
 
 from . import cubic2d, cubic3d, particle_mesh
 
-KernelSet = namedtuple("KernelSet", "deposit accelerations interpolate gradient second_z")
+KernelSet = namedtuple("KernelSet", "deposit accelerations interpolate gradient second_z "
+                                    "accelerations_value")
 
 GENERIC = KernelSet(particle_mesh.deposit, particle_mesh.accelerations,
                     particle_mesh.interpolate, particle_mesh.gather_gradient,
-                    particle_mesh.second_z)
+                    particle_mesh.second_z, particle_mesh.accelerations_value)
 
 _FAST = {
     (2, 3): KernelSet(cubic2d.deposit, cubic2d.accelerations, cubic2d.interpolate,
-                      particle_mesh.gather_gradient, particle_mesh.second_z),
+                      particle_mesh.gather_gradient, particle_mesh.second_z,
+                      cubic2d.accelerations_value),
     (3, 3): KernelSet(cubic3d.deposit, cubic3d.accelerations, cubic3d.interpolate,
-                      particle_mesh.gather_gradient, particle_mesh.second_z),
+                      particle_mesh.gather_gradient, particle_mesh.second_z,
+                      cubic3d.accelerations_value),
 }
 
 

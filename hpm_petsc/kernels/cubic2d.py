@@ -76,9 +76,12 @@ def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
-    """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g ẑ  (gather (3.9) fused with the θ factor)."""
+def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
+                        val):
+    """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g ẑ  (gather (3.9) fused with the θ factor), and
+    val[k] = Σ_i field_i ψ_i(X_k) when val has n entries (the same row sums: 4 FMAs more)."""
     n = X.shape[0]
+    want = val.shape[0] == n
     nx = gm[0]
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
@@ -87,6 +90,7 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
         sx, sz, bx, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
         gx = 0.0
         gz = 0.0
+        v = 0.0
         if bx >= 0 and bz >= 0:
             tx = sx - np.floor(sx)
             tz = sz - np.floor(sz)
@@ -100,8 +104,10 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
                 f1 = field[r + 1]
                 f2 = field[r + 2]
                 f3 = field[r + 3]
+                sw = f0 * x0 + f1 * x1 + f2 * x2 + f3 * x3
                 gx += zw[b] * (f0 * d0 + f1 * d1 + f2 * d2 + f3 * d3)
-                gz += zd[b] * (f0 * x0 + f1 * x1 + f2 * x2 + f3 * x3)
+                gz += zd[b] * sw
+                v += zw[b] * sw
                 r += nx
         else:
             if not _particle_stencil(X[k], 2, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
@@ -112,9 +118,19 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
                     f = field[row + loc[0, a]]
                     gx += f * dw[0, a] * w[1, b]
                     gz += f * w[0, a] * dw[1, b]
+                    v += f * w[0, a] * w[1, b]
         A[k, 0] = -theta[k] * gx * inv_h[0]
         A[k, 1] = -theta[k] * gz * inv_h[1] - g
+        if want:
+            val[k] = v
     return -1
+
+@numba.njit(cache=True)
+def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
+    """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g e_z (accelerations_value without the values)."""
+    return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
+                               A, np.zeros(0))
+
 
 
 @numba.njit(cache=True, fastmath=FAST)

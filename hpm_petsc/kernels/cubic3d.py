@@ -68,9 +68,12 @@ def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
-    """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g ẑ  (cubic, d = 3)."""
+def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
+                        val):
+    """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g ẑ  (cubic, d = 3), and val[k] = Σ_i field_i ψ_i(X_k)
+    when val has n entries."""
     n = X.shape[0]
+    want = val.shape[0] == n
     nx = gm[0]
     nxy = gm[0] * gm[1]
     w = np.zeros((3, 4))
@@ -81,6 +84,7 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
         gx = 0.0
         gy = 0.0
         gz = 0.0
+        v = 0.0
         if bx >= 0 and by >= 0 and bz >= 0:
             tx = sx - np.floor(sx)
             ty = sy - np.floor(sy)
@@ -111,6 +115,7 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
                 gx += zw[c] * px
                 gy += zw[c] * py
                 gz += zd[c] * pz
+                v += zw[c] * pz
         else:
             if not _particle_stencil(X[k], 3, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
                 return k
@@ -126,11 +131,21 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
                         gx += f * dw[0, a] * wbc
                         gy += f * w[0, a] * dbc
                         gz += f * w[0, a] * bdc
+                        v += f * w[0, a] * wbc
         th = theta[k]
         A[k, 0] = -th * gx * inv_h[0]
         A[k, 1] = -th * gy * inv_h[1]
         A[k, 2] = -th * gz * inv_h[2] - g
+        if want:
+            val[k] = v
     return -1
+
+@numba.njit(cache=True)
+def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
+    """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g e_z (accelerations_value without the values)."""
+    return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
+                               A, np.zeros(0))
+
 
 
 @numba.njit(cache=True, fastmath=FAST)

@@ -158,10 +158,13 @@ def interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
 
 
 @numba.njit(cache=True)
-def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
+def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
+                        val):
     """A[k, :] = −θ_k Σ_i field_i ∇ψ_i(X_k), and −g more in the last (vertical) component:
-    the gather (3.9) fused with the θ factor, for any d and order."""
+    the gather (3.9) fused with the θ factor, for any d and order; and val[k] = Σ_i field_i
+    ψ_i(X_k) when val has n entries."""
     n, d = X.shape
+    want = val.shape[0] == n
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
@@ -176,6 +179,7 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
         g0 = 0.0
         g1 = 0.0
         g2 = 0.0
+        v = 0.0
         for c in range(s2):
             oc = loc[2, c] * nxy
             for b in range(s1):
@@ -188,6 +192,9 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
                     g0 += f * dw[0, a] * wbc
                     g1 += f * w[0, a] * dbc
                     g2 += f * w[0, a] * bdc
+                    v += f * w[0, a] * wbc
+        if want:
+            val[k] = v
         th = theta[k]
         A[k, 0] = -th * g0 * inv_h[0]
         if d > 1:
@@ -196,6 +203,13 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
             A[k, 2] = -th * g2 * inv_h[2]
         A[k, d - 1] -= g
     return -1
+
+
+@numba.njit(cache=True)
+def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
+    """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g e_z (accelerations_value without the values)."""
+    return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
+                               A, np.zeros(0))
 
 
 @numba.njit(cache=True)

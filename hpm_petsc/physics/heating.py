@@ -9,7 +9,7 @@ Distances are taken periodically in periodic directions.
 import numba
 import numpy as np
 
-from ..kernels.heat_deposit import heat_deposit, heat_exponents
+from ..kernels.midpoint_heat import heat_exponents, heat_update
 
 
 class ConveyorBelt:
@@ -47,22 +47,17 @@ class ConveyorBelt:
                      1.0 / (2.0 * self.sigma ** 2), self.length, self.periodic.astype(np.int64))
 
 
-    def heat_deposit(self, X, V, vmap, m, theta, scale, P, h, t, geometry, out):
-        """The midpoint heating of one step fused with the deposit (kernels/heat_deposit.py):
-        θ_k += h [f − (h/2) V·∇f](X_k), f = Q(·, t)/P, then out += scale·m·θ ψ.  t is the
-        step's midpoint time, P the ghosted local array of the extrapolated π*.
-        Returns (−1, 0) or (first bad particle, 1 off the array | 2 P ≤ 0)."""
+    def midpoint(self, theta, X, V, vmap, pi_now, pi_prev, h, t):
+        """The midpoint heating of one step (kernels/midpoint_heat.py): θ_k += h Q(X_mid, t)/P
+        with X_mid = X − (h/2)V, P = 1.5 π_now − 0.5 π_prev; π_prev ← π_now.  t is the step's
+        midpoint time.  Returns −1 or the first particle with P ≤ 0."""
         n = X.shape[0]
         if self._G.shape[0] != 2 * n:
             self._G = np.zeros(2 * n)
-        inv2s2 = 1.0 / (2.0 * self.sigma ** 2)
-        heat_exponents(X, self.heat, self.cool, inv2s2, self.length, self._iperiodic, self._G)
+        heat_exponents(X, V, vmap, 0.5 * h, self.heat, self.cool, 1.0 / (2.0 * self.sigma ** 2),
+                       self.length, self._iperiodic, self._G)
         np.exp(self._G, out=self._G)  # numpy's vectorised exp (libm's is ~10× slower here)
-        status = np.zeros(1, dtype=np.int64)
-        k = heat_deposit(X, V, vmap, m, theta, scale, self._G, self.Q0 * self.profile(t), h,
-                         self.heat, self.cool, 2.0 * inv2s2, self.length, self._iperiodic, P,
-                         *geometry, out, status)
-        return k, int(status[0])
+        return heat_update(theta, self._G, pi_now, pi_prev, h * self.Q0 * self.profile(t))
 
 
 @numba.njit(cache=True)

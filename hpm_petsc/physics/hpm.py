@@ -24,10 +24,6 @@ class ParticleOffGrid(Exception):
         self.where = where
 
 
-class NonPositiveExner(ParticleOffGrid):
-    """The heating (3.7) met π* ≤ 0 at a particle (index, position)."""
-
-
 class HPMModel:
     def __init__(self, grid, particles, physics, timers, smoothing=None):
         self.grid = grid
@@ -48,37 +44,24 @@ class HPMModel:
         self.pi_smooth = grid.global_vec() if self.smoother else None   # Aπ
         self.pi_star = grid.global_vec()          # Aπ + c: the field the particles feel
         self.correction = None  # global Vec c_i, or None
-        self.pi_star_prev = None  # π* of the force evaluation before (midpoint heating only)
         self._q = np.zeros(0)
         self.kernels = kernel_set(grid.dim, grid.order)  # unrolled where (d, order) has one
 
     # -- (3.8), (3.11) -------------------------------------------------------------------
-    def deposit_density(self, heat=None):
-        """µ̃ from the particles (ghost contributions summed across ranks, then smoothed).
-
-        heat: None, or a callable heat(X, V, m, θ, scale, out) → (k, status) that updates θ
-        and deposits scale·m·θ in one pass (kernels/heat_deposit.py; stepping/base.py)."""
+    def deposit_density(self):
+        """µ̃ from the particles (ghost contributions summed across ranks, then smoothed)."""
         g = self.grid
-        scale = 1.0 / self.thermo.rho0T0
-        off = None
         with self.timers("deposit"):
             local = g.local
             local.set(0.0)
-            if heat is None:
-                with self.particles.fields("X", "mass", "theta") as (X, m, th):
-                    if self._q.shape[0] != m.shape[0]:
-                        self._q = np.zeros(m.shape[0])
-                    q = np.multiply(m, th, out=self._q)
-                    if scale != 1.0:
-                        q *= scale
-                    bad = self.kernels.deposit(X, q, *g.kernel_args(), local.getArray())
-                    off = ParticleOffGrid(bad, X[bad].copy()) if bad >= 0 else None
-            else:
-                with self.particles.fields("X", "V", "mass", "theta") as (X, V, m, th):
-                    bad, status = heat(X, V, m, th, scale, local.getArray())
-                    if bad >= 0:
-                        kind = NonPositiveExner if status == 2 else ParticleOffGrid
-                        off = kind(bad, X[bad].copy())
+            with self.particles.fields("X", "mass", "theta") as (X, m, th):
+                if self._q.shape[0] != m.shape[0]:
+                    self._q = np.zeros(m.shape[0])
+                q = np.multiply(m, th, out=self._q)
+                if self.thermo.rho0T0 != 1.0:
+                    q *= 1.0 / self.thermo.rho0T0
+                bad = self.kernels.deposit(X, q, *g.kernel_args(), local.getArray())
+                off = ParticleOffGrid(bad, X[bad].copy()) if bad >= 0 else None
             g.add_local_to_global(local, self.mu_raw)  # collective: reached on every rank
             self.mu_raw.pointwiseDivide(self.mu_raw, g.gamma)
         if self.smoother:
@@ -114,15 +97,16 @@ class HPMModel:
         return self.pi_star
 
     # -- (3.9) ---------------------------------------------------------------------------
-    def accelerations(self, heat=None):
-        """A_k = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k for the local particles (deposit included,
-        with the fused heating `heat` of deposit_density if given).
+    def accelerations(self, value_field=None):
+        """A_k = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k for the local particles (deposit included);
+        with value_field (a swarm scalar field's name) also π*(X_k) into it, from the same
+        weights (the midpoint heating of stepping/base.py).
 
         Every collective is reached on every rank even when a particle is off the grid; the
         ParticleOffGrid is raised at the end."""
         off = None
         try:
-            self.deposit_density(heat)
+            self.deposit_density()
         except ParticleOffGrid as exc:
             off = exc
         self.exner()
@@ -130,9 +114,15 @@ class HPMModel:
         g = self.grid
         with self.timers("gather"):
             local = g.to_local(src)
-            with self.particles.fields("X", "theta", "A") as (X, th, A):
-                bad = self.kernels.accelerations(X, local.getArray(readonly=True), th, self.g,
-                                                 *g.kernel_args(), A)
+            names = ("X", "theta", "A") + ((value_field,) if value_field else ())
+            with self.particles.fields(*names) as arrays:
+                X, th, A = arrays[:3]
+                field = local.getArray(readonly=True)
+                if value_field:
+                    bad = self.kernels.accelerations_value(X, field, th, self.g,
+                                                           *g.kernel_args(), A, arrays[3])
+                else:
+                    bad = self.kernels.accelerations(X, field, th, self.g, *g.kernel_args(), A)
                 if bad >= 0 and off is None:
                     off = ParticleOffGrid(bad, X[bad].copy())
         if off is not None:
@@ -188,7 +178,7 @@ class HPMModel:
 
     def destroy(self):
         vecs = {id(v): v for v in (self.mu_raw, self.mu, self.pi, self.pi_smooth, self.pi_star,
-                                   self.correction, self.pi_star_prev) if v is not None}
+                                   self.correction) if v is not None}
         for v in vecs.values():
             v.destroy()
         if self.smoother:

@@ -15,13 +15,14 @@ evaluation for the opening kick (one evaluation; first order in the heating term
 
 `midpoint` (the default; Störmer–Verlet only) puts the heating in the middle of the step
 instead: K(Δt/2) D(Δt/2) H(Δt) D(Δt/2) K(Δt/2), a symmetric composition, so second order with
-one force evaluation.  H(Δt) at the mid-drift positions X^{n+1/2} and time t^{n+1/2} is
-evaluated at X^{n+1} by one Taylor step back along the drift velocity,
-f(X^{n+1/2}) = f(X^{n+1}) − (Δt/2) v^{n+1/2}·∇f + O(Δt²), f = Q/π*, with π* at t^{n+1/2}
-extrapolated on the grid, P = 1.5 π*^n − 0.5 π*^{n−1} (O(Δt²); P = π*^0 in the first step):
-each term's error is O(Δt³) per step.  The update is fused into the deposit of the one force
-evaluation (kernels/heat_deposit.py: same spline weights), so heating costs one extra
-field read per particle and no substep of its own; θ between steps is θ^n (no opened half).
+one force evaluation and no grid work of its own.  H(Δt) acts at the mid-drift positions
+X_mid = X^{n+1} − (Δt/2) v^{n+1/2} and time t^{n+1/2}: θ_k += Δt Q(X_mid, t^{n+1/2})/P_k, with
+π* at the particle at t^{n+1/2} extrapolated along its path from the values the last two
+gathers left, P_k = 1.5 π*^n(X_k^n) − 0.5 π*^{n−1}(X_k^{n−1}) (O(Δt²); π*^{−1} := π*^0).  Each
+error is O(Δt³) per step.  The values come from the acceleration gather (the same weights:
+kernels.accelerations_value) into the swarm fields pi_p and pi_p_prev, which migrate and are
+checkpointed with the particles; the substep itself is kernels/midpoint_heat.py.  θ between
+steps is θ^n (no opened half).
 
 Restarts (io/checkpoint.py) store and restore `state()`: the heating flags `stale` and
 `_opened` and the migration count; a resumed stepper starts with `start(force=False)` (the
@@ -33,12 +34,13 @@ import numpy as np
 from mpi4py import MPI
 
 from ..errors import SimulationError
-from ..physics.hpm import NonPositiveExner, ParticleOffGrid
+from ..physics.hpm import ParticleOffGrid
 from ..smoothing import SmoothingFailed
 from ..swarm import OutsideGrid
 
 CFL_CAUSE = ("time step too large for the fastest (acoustic) mode — reduce -time_dt, raise "
              "-smoothing_alpha, or lower the column top")
+MIDPOINT_FIELDS = ("pi_p", "pi_p_prev")  # π* at the particle from the last two gathers
 SOLVER_CAUSE = ("the smoothing KSP did not converge — check the -smooth_* options "
                 "(-smooth_ksp_monitor shows the residuals)")
 
@@ -57,10 +59,6 @@ class Stepper:
         self.comm = self.grid.comm.tompi4py()
         self.migrated = 0  # particles sent to another rank, summed over the run
         self.midpoint = splitting == "midpoint" and heating is not None
-        if self.midpoint:
-            model.pi_star_prev = self.grid.global_vec()  # checkpointed with the model's Vecs
-            self._P = self.grid.global_vec()
-            self._P_local = self.grid.da.createLocalVec()
 
     def warm_up(self):
         """Load the compiled kernels of the step (so the first step's timing is a step's)."""
@@ -72,10 +70,15 @@ class Stepper:
         if self.heating is not None:
             empty = np.zeros((0, self.grid.dim))
             self.heating.update(np.zeros(0), empty, np.zeros(0), 0.0, 0.5 * self.heating.T)
+            if self.midpoint:
+                z = np.zeros(0)
+                self.heating.midpoint(z, empty, np.zeros((0, self.particles.vdim)), self.vmap,
+                                      z, z, 0.0, 0.5 * self.heating.T)
         if force:
             self.force(0, 0.0)
-            if self.midpoint:
-                self.model.pi_star.copy(self.model.pi_star_prev)  # P = π*^0 in the first step
+            if self.midpoint:  # π*^{−1} := π*^0 in the first step
+                with self.particles.fields(*MIDPOINT_FIELDS) as (now, prev):
+                    prev[...] = now
 
     def state(self):
         """What the next step depends on besides the particles and the model's Vecs."""
@@ -105,7 +108,7 @@ class Stepper:
         on_open (last step only): called with the state a run that goes on would have after
         this step (the closing and the next opening half applied as one H(Δt)); then θ is put
         back and the closing H(Δt/2) alone applied, exactly as without on_open."""
-        if self.midpoint:  # the heating is inside advance (fused into the deposit)
+        if self.midpoint:  # the heating is inside advance (midpoint_heat)
             self.advance(n, t)
             if on_open is not None:
                 on_open()
@@ -159,36 +162,30 @@ class Stepper:
         with self.timers("migrate"):
             self.migrated += self.particles.migrate()
 
-    def midpoint_heat(self, t):
-        """For the force evaluation that ends the step from t (midpoint splitting): the fused
-        heating callable for model.accelerations, or None when Q(t + Δt/2) = 0.  Collective
-        (ghost update of P); moves π*^n into pi_star_prev for the next step."""
-        if not self.midpoint:
-            return None
-        model, tm = self.model, t + 0.5 * self.dt
-        heat = None
-        if self.heating.active(tm):
-            P = self._P
-            model.pi_star.copy(P)
-            P.scale(1.5)
-            P.axpy(-0.5, model.pi_star_prev)  # π* at t^{n+1/2}, O(Δt²)
-            self.grid.to_local(P, self._P_local)
-            Pl = self._P_local.getArray(readonly=True)
-            geometry = self.grid.kernel_args()
-            vmap, h, heating = self.vmap, self.dt, self.heating
+    def midpoint_heat(self, n, t):
+        """H(Δt) of the step from t at the mid-drift positions (after the drift: X = X^{n+1},
+        V = v^{n+1/2}); moves π*^n into pi_p_prev.  No grid work, no collective but the
+        failure agreement."""
+        bad = None
+        tm = t + 0.5 * self.dt
+        with self.timers("heat"):
+            with self.particles.fields("X", "V", "theta", *MIDPOINT_FIELDS) as (X, V, th, now,
+                                                                                 prev):
+                if self.heating.active(tm):
+                    k = self.heating.midpoint(th, X, V, self.vmap, now, prev, self.dt, tm)
+                    if k >= 0:
+                        bad = (f"non-positive extrapolated Exner function "
+                               f"{1.5 * now[k] - 0.5 * prev[k]} at {X[k]} in the heating")
+                else:
+                    prev[...] = now
+        self.agree(bad, n + 1, t + self.dt)
 
-            def heat(X, V, m, th, scale, out):
-                return heating.heat_deposit(X, V, vmap, m, th, scale, Pl, h, tm, geometry, out)
-        model.pi_star.copy(model.pi_star_prev)
-        return heat
-
-    def force(self, n, t, heat=None):
-        """model.accelerations(heat) with every failure agreed on by all ranks."""
+    def force(self, n, t):
+        """model.accelerations() with every failure agreed on by all ranks (and π* at the
+        particles into pi_p for the midpoint heating)."""
         bad, cause = None, CFL_CAUSE
         try:
-            self.model.accelerations(heat)
-        except NonPositiveExner as exc:
-            bad = f"non-positive Exner function at {exc.where} in the heating"
+            self.model.accelerations(MIDPOINT_FIELDS[0] if self.midpoint else None)
         except (ParticleOffGrid, OutsideGrid) as exc:
             bad = f"particle {getattr(exc, 'where', '')} outside this rank's grid"
         except SmoothingFailed as exc:  # not RuntimeError: that would catch PETSc.Error too

@@ -7,8 +7,8 @@
 Symplectic and time-reversible, so the modified energy of physics/hpm.py is conserved to
 O(Δt²) with no drift.  With rotation the drift is the Coriolis drift of stepping/rotation.py
 (still one force evaluation, symmetric, symplectic for the magnetic two-form); without it the
-kick and drift are one fused pass.  The midpoint heating (stepping/base.py) is fused into the
-deposit of the force evaluation at X^{n+1}.
+kick and drift are one fused pass.  The midpoint heating (stepping/base.py) acts after the
+drift, before the force evaluation at X^{n+1}.
 """
 import numpy as np
 
@@ -50,8 +50,10 @@ class StormerVerlet(Stepper):
                     bad = (f"a particle at {np.array2string(X[k], precision=4)} with velocity "
                            f"{np.array2string(V[k], precision=4)} left the grid in one step")
         self.agree(bad, n + 1, t + self.dt)
+        if self.midpoint:
+            self.midpoint_heat(n, t)
         self.migrate()
-        self.force(n + 1, t + self.dt, heat=self.midpoint_heat(t))
+        self.force(n + 1, t + self.dt)
         with self.timers("push"):
             with self.particles.fields("V", "A") as (V, A):
                 push.kick(V, A, half, self.vmap)

@@ -1,0 +1,52 @@
+"""The midpoint heating substep (3.7) of stepping/base.py: a particle-only pass, no grid.
+
+At the end of the drift of step n → n + 1 (X = X^{n+1}, V = v^{n+1/2}):
+
+    X_mid = X − (Δt/2) V                       the mid-drift position (straight drift)
+    P     = 1.5 π*_k^n − 0.5 π*_k^{n−1}        π* at t^{n+1/2} along the particle's path,
+                                               from the values the gathers left (O(Δt²))
+    θ_k  += Δt Q(X_mid, t^{n+1/2}) / P
+
+Q = amp·[G_h − G_c], G = exp(−|X_mid − x_c|²/(2σ²)) with periodic distances.  The
+exponentials are taken by numpy's vectorised exp between the two passes (`heat_exponents`
+writes the arguments, `heat_update` uses the values): the compiled loop would call libm's
+scalar exp, ~10× slower here.  The update also moves π*^n into the π*^{n−1} field for the
+next step.  Returns −1 or the first particle with P ≤ 0 (nothing written for it).
+"""
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, fastmath={"contract", "nsz"})
+def heat_exponents(X, V, vmap, back, heat, cool, inv2s2, length, periodic, out):
+    """out[k] = −|X_k − back·V_k − heat|²/(2σ²), out[n + k] the same for `cool` (periodic
+    distances); V_k's components vmap[a] go with position direction a."""
+    n, d = X.shape
+    inv_len = 1.0 / length
+    for k in range(n):
+        rh = 0.0
+        rc = 0.0
+        for a in range(d):
+            x = X[k, a] - back * V[k, vmap[a]]
+            dh = x - heat[a]
+            dc = x - cool[a]
+            if periodic[a]:
+                dh -= length[a] * np.floor(dh * inv_len[a] + 0.5)
+                dc -= length[a] * np.floor(dc * inv_len[a] + 0.5)
+            rh += dh * dh
+            rc += dc * dc
+        out[k] = -rh * inv2s2
+        out[n + k] = -rc * inv2s2
+
+
+@numba.njit(cache=True, fastmath={"contract", "nsz"})
+def heat_update(theta, G, pi_now, pi_prev, amp):
+    """θ_k += amp (G_h − G_c)/(1.5 π_now − 0.5 π_prev); π_prev ← π_now."""
+    n = theta.shape[0]
+    for k in range(n):
+        p = 1.5 * pi_now[k] - 0.5 * pi_prev[k]
+        if not p > 0.0:
+            return k
+        theta[k] += amp * (G[k] - G[n + k]) / p
+        pi_prev[k] = pi_now[k]
+    return -1
