@@ -150,6 +150,8 @@ def kick(V, A, h, vmap):
     for a in range(d):
         if vmap[a] < 0 or vmap[a] >= dv:
             raise ValueError("vmap entry out of range of V's components")
+    if d == 2:
+        return _kick2(V, A, h, vmap[0], vmap[1])
     vn = np.empty(3)
     for k in range(n):
         for a in range(d):
@@ -159,6 +161,19 @@ def kick(V, A, h, vmap):
             vn[a] = val
         for a in range(d):
             V[k, vmap[a]] = vn[a]
+    return -1
+
+
+@numba.njit(cache=True)
+def _kick2(V, A, h, c0, c1):
+    """kick for two position directions (the slice), scalar code: the same result."""
+    for k in range(V.shape[0]):
+        v0 = V[k, c0] + h * A[k, 0]
+        v1 = V[k, c1] + h * A[k, 1]
+        if not (np.isfinite(v0) and np.isfinite(v1)):
+            return k
+        V[k, c0] = v0
+        V[k, c1] = v1
     return -1
 
 
@@ -198,6 +213,9 @@ def kick_drift(X, V, A, h, dt, lo, hi, periodic, vmap):
     n, d = X.shape
     _check_shapes(X, V, 0, lo, hi, periodic, vmap)
     _check_accel(A, n, d)
+    if d == 2:
+        return _kick_drift2(X, V, A, h, dt, lo[0], lo[1], hi[0], hi[1], periodic[0],
+                            periodic[1], vmap[0], vmap[1])
     xn = np.empty(3)
     sg = np.empty(3)
     vn = np.empty(3)
@@ -216,6 +234,24 @@ def kick_drift(X, V, A, h, dt, lo, hi, periodic, vmap):
         for a in range(d):
             X[k, a] = xn[a]
             V[k, vmap[a]] = vn[a] if sg[a] > 0.0 else -vn[a]
+    return -1
+
+
+@numba.njit(cache=True)
+def _kick_drift2(X, V, A, h, dt, lo0, lo1, hi0, hi1, p0, p1, c0, c1):
+    """kick_drift for two position directions, scalar code (no scratch arrays): the same
+    result bit for bit (the sign of a fold is ±1, so v·s is −v or v)."""
+    for k in range(X.shape[0]):
+        v0 = V[k, c0] + h * A[k, 0]
+        v1 = V[k, c1] + h * A[k, 1]
+        x0, s0 = _place(X[k, 0], dt * v0, lo0, hi0, p0)
+        x1, s1 = _place(X[k, 1], dt * v1, lo1, hi1, p1)
+        if s0 == 0.0 or s1 == 0.0:
+            return k
+        X[k, 0] = x0
+        X[k, 1] = x1
+        V[k, c0] = v0 * s0
+        V[k, c1] = v1 * s1
     return -1
 
 
