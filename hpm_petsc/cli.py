@@ -3,8 +3,8 @@
 Every case leaf is a PETSc option named after its YAML path (see -help).  Bad input exits
 with status 2 and one line; a blow-up exits with status 3 and one line; output written before
 the failure is kept.  `-restart FILE` continues a run from its checkpoint.h5 (the case file is
-given as before; time.steps is the total); SIGTERM/SIGINT end a run after the current step
-with a checkpoint, one line saying how to resume, and status 4.
+given as before; time.steps is the total); SIGTERM/SIGINT/SIGUSR1 end a run after the current
+step with a checkpoint, one line saying how to resume, and status 4.
 """
 import os
 import pathlib

@@ -1,4 +1,7 @@
-"""SIGTERM / SIGINT during a run, agreed on by every rank (run.py checkpoints and exits 4)."""
+"""SIGTERM / SIGINT / SIGUSR1 during a run, agreed on by every rank (run.py checkpoints and
+exits 4).  SIGUSR1 is there for OpenMPI's mpiexec: it forwards SIGUSR1 to the ranks and then
+exits with their status 4, whereas a SIGTERM to mpiexec makes it exit 1 whatever the ranks do
+(README, "SIGTERM or SIGINT")."""
 import os
 import signal
 
@@ -6,12 +9,12 @@ from mpi4py import MPI
 
 
 class StopRequests:
-    """SIGTERM / SIGINT during a run: the handler only notes the signal; every rank learns of
-    it at the agreement after each step (an allreduce), so all ranks stop after the same step
-    even when the signal reached only some of them.  The same signal a second time acts as if
-    there were no handler (a second Ctrl-C ends the process at once)."""
+    """SIGTERM / SIGINT / SIGUSR1 during a run: the handler only notes the signal; every rank
+    learns of it at the agreement after each step (an allreduce), so all ranks stop after the
+    same step even when the signal reached only some of them.  The same signal a second time
+    acts as if there were no handler (a second Ctrl-C ends the process at once)."""
 
-    SIGNALS = ("SIGTERM", "SIGINT")
+    SIGNALS = ("SIGTERM", "SIGINT", "SIGUSR1")
 
     def __init__(self, mpi):
         self.mpi = mpi

@@ -128,7 +128,8 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
 
     restart: an io.checkpoint.Checkpoint (open_checkpoint, validated against the case) to
     continue from.  checkpoint.h5 is written every output.checkpoint_every steps and when
-    SIGTERM/SIGINT stops the run (then Interrupted is raised after the output is written)."""
+    SIGTERM/SIGINT/SIGUSR1 stops the run (then Interrupted is raised after the output is
+    written)."""
     timers = Timers()
     mpi = comm.tompi4py()
     t_start = time.perf_counter()

@@ -1,8 +1,9 @@
 """The midpoint heating splitting (stepping/base.py): heating at mid-drift, one force evaluation.
 
-- the gather that gives the accelerations also gives π* at the particles
-  (kernels.accelerations_value), equal to the interpolation kernel to 1e-13 and leaving A
-  bitwise as the plain accelerations kernel does, in d = 1, 2, 3, walls included;
+- the gather that gives the accelerations also gives π* at the particles and the closing kick
+  (kernels.accelerations_value): π* equal to the interpolation kernel to 1e-13, V to the
+  separate kick to 1e-15, A as the plain accelerations kernel (to an ulp), in d = 1, 2, 3,
+  walls included;
 - the substep (kernels/midpoint_heat.py) equals its definition θ += Δt Q(X − (Δt/2)V)/P,
   P = 1.5 π_now − 0.5 π_prev, to 1e-13, moves π_now into π_prev, refuses P ≤ 0;
 - the splitting is second order against an independent reference (Richardson extrapolation of
@@ -57,10 +58,23 @@ def test_gather_gives_pi_star_at_the_particles(dim, which):
     A0, A1 = np.zeros(X.shape), np.zeros(X.shape)
     val, ref = np.zeros(X.shape[0]), np.zeros(X.shape[0])
     assert ks.accelerations(X, P, th, 0.7, *geometry, A0) == -1
-    assert ks.accelerations_value(X, P, th, 0.7, *geometry, A1, val) == -1
+    V1, h = V.copy(), 0.05
+    assert ks.accelerations_value(X, P, th, 0.7, *geometry, A1, val, V1, h, vmap) == -1
     assert ks.interpolate(X, P, *geometry, ref) == -1
-    assert np.array_equal(A0, A1)
+    scale = np.abs(A0).max()  # FMA contraction may differ by an ulp between specialisations
+    assert np.abs(A1 - A0).max() <= 1e-15 * scale
     assert np.abs(val - ref).max() <= 1e-13 * np.abs(ref).max()
+    # the fused closing kick: V[:, vmap] += h A (up to FMA rounding), other components untouched
+    want = V.copy()
+    want[:, vmap] += h * A1
+    assert np.abs(V1 - want).max() <= 1e-15 * np.abs(want).max()
+    others = [c for c in range(V.shape[1]) if c not in vmap]
+    assert np.array_equal(V1[:, others], V[:, others])
+    # neither values nor kick wanted: A alone
+    A2 = np.zeros(X.shape)
+    assert ks.accelerations_value(X, P, th, 0.7, *geometry, A2, np.zeros(0),
+                                  np.zeros((0, 1)), 0.0, np.zeros(0, dtype=np.int64)) == -1
+    assert np.abs(A2 - A0).max() <= 1e-15 * scale
     grid.destroy()
 
 

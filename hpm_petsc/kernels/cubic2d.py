@@ -77,11 +77,18 @@ def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
 
 @numba.njit(cache=True, fastmath=FAST)
 def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
-                        val):
+                        val, V, h, vmap):
     """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g ẑ  (gather (3.9) fused with the θ factor), and
-    val[k] = Σ_i field_i ψ_i(X_k) when val has n entries (the same row sums: 4 FMAs more)."""
+    val[k] = Σ_i field_i ψ_i(X_k) when val has n entries (the same row sums: 4 FMAs more).
+    With V of n rows also the closing kick V[k, vmap[a]] += h·A[k, a] in the same pass (the
+    Störmer–Verlet step's last stage; no finiteness check: the next drift has it)."""
     n = X.shape[0]
     want = val.shape[0] == n
+    kick = V.shape[0] == n and vmap.shape[0] == X.shape[1]
+    if kick:
+        for a in range(vmap.shape[0]):
+            if vmap[a] < 0 or vmap[a] >= V.shape[1]:
+                raise ValueError("vmap entry out of range of V's components")
     nx = gm[0]
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
@@ -119,17 +126,23 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
                     gx += f * dw[0, a] * w[1, b]
                     gz += f * w[0, a] * dw[1, b]
                     v += f * w[0, a] * w[1, b]
-        A[k, 0] = -theta[k] * gx * inv_h[0]
-        A[k, 1] = -theta[k] * gz * inv_h[1] - g
+        a0 = -theta[k] * gx * inv_h[0]
+        a1 = -theta[k] * gz * inv_h[1] - g
+        A[k, 0] = a0
+        A[k, 1] = a1
         if want:
             val[k] = v
+        if kick:
+            V[k, vmap[0]] += h * a0
+            V[k, vmap[1]] += h * a1
     return -1
 
 @numba.njit(cache=True)
 def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
     """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g e_z (accelerations_value without the values)."""
     return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
-                               A, np.zeros(0))
+                               A, np.zeros(0), np.zeros((0, 1)), 0.0,
+                               np.zeros(0, dtype=np.int64))
 
 
 

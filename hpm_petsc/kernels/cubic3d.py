@@ -69,11 +69,18 @@ def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
 
 @numba.njit(cache=True, fastmath=FAST)
 def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
-                        val):
+                        val, V, h, vmap):
     """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g ẑ  (cubic, d = 3), and val[k] = Σ_i field_i ψ_i(X_k)
-    when val has n entries."""
+    when val has n entries.
+    With V of n rows also the closing kick V[k, vmap[a]] += h·A[k, a] in the same pass (the
+    Störmer–Verlet step's last stage; no finiteness check: the next drift has it)."""
     n = X.shape[0]
     want = val.shape[0] == n
+    kick = V.shape[0] == n and vmap.shape[0] == X.shape[1]
+    if kick:
+        for a in range(vmap.shape[0]):
+            if vmap[a] < 0 or vmap[a] >= V.shape[1]:
+                raise ValueError("vmap entry out of range of V's components")
     nx = gm[0]
     nxy = gm[0] * gm[1]
     w = np.zeros((3, 4))
@@ -138,13 +145,17 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
         A[k, 2] = -th * gz * inv_h[2] - g
         if want:
             val[k] = v
+        if kick:
+            for a in range(3):
+                V[k, vmap[a]] += h * A[k, a]
     return -1
 
 @numba.njit(cache=True)
 def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
     """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g e_z (accelerations_value without the values)."""
     return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
-                               A, np.zeros(0))
+                               A, np.zeros(0), np.zeros((0, 1)), 0.0,
+                               np.zeros(0, dtype=np.int64))
 
 
 

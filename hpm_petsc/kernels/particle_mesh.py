@@ -159,12 +159,19 @@ def interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
 
 @numba.njit(cache=True)
 def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
-                        val):
+                        val, V, h, vmap):
     """A[k, :] = −θ_k Σ_i field_i ∇ψ_i(X_k), and −g more in the last (vertical) component:
     the gather (3.9) fused with the θ factor, for any d and order; and val[k] = Σ_i field_i
-    ψ_i(X_k) when val has n entries."""
+    ψ_i(X_k) when val has n entries.
+    With V of n rows also the closing kick V[k, vmap[a]] += h·A[k, a] in the same pass (the
+    Störmer–Verlet step's last stage; no finiteness check: the next drift has it)."""
     n, d = X.shape
     want = val.shape[0] == n
+    kick = V.shape[0] == n and vmap.shape[0] == X.shape[1]
+    if kick:
+        for a in range(vmap.shape[0]):
+            if vmap[a] < 0 or vmap[a] >= V.shape[1]:
+                raise ValueError("vmap entry out of range of V's components")
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
@@ -202,6 +209,9 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
         if d > 2:
             A[k, 2] = -th * g2 * inv_h[2]
         A[k, d - 1] -= g
+        if kick:
+            for a in range(d):
+                V[k, vmap[a]] += h * A[k, a]
     return -1
 
 
@@ -209,7 +219,8 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
 def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
     """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g e_z (accelerations_value without the values)."""
     return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
-                               A, np.zeros(0))
+                               A, np.zeros(0), np.zeros((0, 1)), 0.0,
+                               np.zeros(0, dtype=np.int64))
 
 
 @numba.njit(cache=True)

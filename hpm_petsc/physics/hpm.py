@@ -45,6 +45,8 @@ class HPMModel:
         self.pi_star = grid.global_vec()          # Aπ + c: the field the particles feel
         self.correction = None  # global Vec c_i, or None
         self._q = np.zeros(0)
+        self._no_v, self._no_val = np.zeros((0, 1)), np.zeros(0)  # "not wanted" arguments
+        self._no_map = np.zeros(0, dtype=np.int64)
         self.kernels = kernel_set(grid.dim, grid.order)  # unrolled where (d, order) has one
 
     # -- (3.8), (3.11) -------------------------------------------------------------------
@@ -97,10 +99,11 @@ class HPMModel:
         return self.pi_star
 
     # -- (3.9) ---------------------------------------------------------------------------
-    def accelerations(self, value_field=None):
+    def accelerations(self, value_field=None, kick=None):
         """A_k = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k for the local particles (deposit included);
         with value_field (a swarm scalar field's name) also π*(X_k) into it, from the same
-        weights (the midpoint heating of stepping/base.py).
+        weights (the midpoint heating of stepping/base.py); with kick = (h, vmap) also
+        V[k, vmap[a]] += h A[k, a] in the same pass (Störmer–Verlet's closing kick).
 
         Every collective is reached on every rank even when a particle is off the grid; the
         ParticleOffGrid is raised at the end."""
@@ -114,13 +117,17 @@ class HPMModel:
         g = self.grid
         with self.timers("gather"):
             local = g.to_local(src)
-            names = ("X", "theta", "A") + ((value_field,) if value_field else ())
+            names = ("X", "theta", "A") + (("V",) if kick else ()) + \
+                ((value_field,) if value_field else ())
             with self.particles.fields(*names) as arrays:
                 X, th, A = arrays[:3]
                 field = local.getArray(readonly=True)
-                if value_field:
+                if value_field or kick:
+                    V = arrays[3] if kick else self._no_v
+                    val = arrays[-1] if value_field else self._no_val
+                    h, vmap = kick if kick else (0.0, self._no_map)
                     bad = self.kernels.accelerations_value(X, field, th, self.g,
-                                                           *g.kernel_args(), A, arrays[3])
+                                                           *g.kernel_args(), A, val, V, h, vmap)
                 else:
                     bad = self.kernels.accelerations(X, field, th, self.g, *g.kernel_args(), A)
                 if bad >= 0 and off is None:

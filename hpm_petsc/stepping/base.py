@@ -180,12 +180,13 @@ class Stepper:
                     prev[...] = now
         self.agree(bad, n + 1, t + self.dt)
 
-    def force(self, n, t):
+    def force(self, n, t, kick=None):
         """model.accelerations() with every failure agreed on by all ranks (and π* at the
-        particles into pi_p for the midpoint heating)."""
+        particles into pi_p for the midpoint heating; kick = (h, vmap): the closing kick in
+        the same pass)."""
         bad, cause = None, CFL_CAUSE
         try:
-            self.model.accelerations(MIDPOINT_FIELDS[0] if self.midpoint else None)
+            self.model.accelerations(MIDPOINT_FIELDS[0] if self.midpoint else None, kick)
         except (ParticleOffGrid, OutsideGrid) as exc:
             bad = f"particle {getattr(exc, 'where', '')} outside this rank's grid"
         except SmoothingFailed as exc:  # not RuntimeError: that would catch PETSc.Error too

@@ -53,7 +53,4 @@ class StormerVerlet(Stepper):
         if self.midpoint:
             self.midpoint_heat(n, t)
         self.migrate()
-        self.force(n + 1, t + self.dt)
-        with self.timers("push"):
-            with self.particles.fields("V", "A") as (V, A):
-                push.kick(V, A, half, self.vmap)
+        self.force(n + 1, t + self.dt, kick=(half, self.vmap))  # the closing kick fused in
