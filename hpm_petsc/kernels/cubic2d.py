@@ -12,7 +12,7 @@ import numpy as np
 
 from .bspline import cubic_dweights as _dw
 from .bspline import cubic_weights as _w
-from .particle_mesh import _particle_stencil
+from .particle_mesh import _particle_stencil, _wants_kick
 
 FAST = {"contract", "nsz"}  # FMA contraction; NaN/inf semantics kept
 _BIG = 1e15  # |s| below this: floor(s) is exact and the int conversion cannot overflow
@@ -84,11 +84,7 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
     Störmer–Verlet step's last stage; no finiteness check: the next drift has it)."""
     n = X.shape[0]
     want = val.shape[0] == n
-    kick = V.shape[0] == n and vmap.shape[0] == X.shape[1]
-    if kick:
-        for a in range(vmap.shape[0]):
-            if vmap[a] < 0 or vmap[a] >= V.shape[1]:
-                raise ValueError("vmap entry out of range of V's components")
+    kick = _wants_kick(V, vmap, n, X.shape[1])
     nx = gm[0]
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))

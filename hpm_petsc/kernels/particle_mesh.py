@@ -65,6 +65,18 @@ def _particle_stencil(x, d, lo, inv_h, order, nnodes, periodic, gs, gm, w, dw, l
     return True
 
 
+@numba.njit(inline="always", cache=True)
+def _wants_kick(V, vmap, n, d):
+    """accelerations_value's kick flag: V has the n particles' rows (vmap checked against V's
+    components, so the kick cannot index outside V)."""
+    if V.shape[0] != n or vmap.shape[0] != d:
+        return False
+    for a in range(d):
+        if vmap[a] < 0 or vmap[a] >= V.shape[1]:
+            raise ValueError("vmap entry out of range of V's components")
+    return True
+
+
 @numba.njit(cache=True)
 def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
     """out[i] += Σ_k q_k ψ_i(X_k) on the ghosted local array `out` (flat, x fastest)."""
@@ -167,11 +179,7 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
     Störmer–Verlet step's last stage; no finiteness check: the next drift has it)."""
     n, d = X.shape
     want = val.shape[0] == n
-    kick = V.shape[0] == n and vmap.shape[0] == X.shape[1]
-    if kick:
-        for a in range(vmap.shape[0]):
-            if vmap[a] < 0 or vmap[a] >= V.shape[1]:
-                raise ValueError("vmap entry out of range of V's components")
+    kick = _wants_kick(V, vmap, n, X.shape[1])
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
