@@ -18,6 +18,11 @@ import pytest
 
 from hpm_petsc.petsc_env import init_petsc
 
+# A process started without mpiexec is an OpenMPI singleton, which by default forks a helper
+# daemon (orted) in MPI_Init in case it spawns processes; none of ours does.  Without it this
+# process and every `python -m hpm_petsc` the tests start begin ~0.3 s sooner (the variable
+# is inherited; ranks under mpiexec are not singletons and ignore it).
+os.environ.setdefault("OMPI_MCA_ess_singleton_isolated", "1")
 PETSc = init_petsc([sys.argv[0]])
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
@@ -66,13 +71,19 @@ def load(case_file, **overrides):
     return load_case(str(CASES / case_file), {k: str(v) for k, v in overrides.items()})
 
 
+# for the mpiexec runs the tests start: root allowed, more ranks than cores, and ranks that
+# yield the core while they wait in MPI (OpenMPI does so by itself only when it knows the node
+# is oversubscribed; on a machine shared with other work, busy-waiting ranks slow each other)
+MPIEXEC_ENV = dict(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+                   OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_MCA_mpi_yield_when_idle="1")
+
+
 def run_cli(*args, np=None, timeout=600):
     """Run `python -m hpm_petsc ...` (optionally under mpiexec -n np) in a subprocess."""
     cmd = [sys.executable, "-m", "hpm_petsc", *map(str, args)]
     if np is not None:
         cmd = ["mpiexec", "-n", str(np), *cmd]
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
+    env = dict(os.environ, **MPIEXEC_ENV)
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env,
                           cwd=str(ROOT))
 

@@ -175,13 +175,19 @@ def test_blow_up_is_reported_with_step_and_output_kept(tmp_path):
 @pytest.mark.serial
 def test_overrides_reach_the_run_and_log_view(tmp_path):
     """A fresh process: overrides reach the run, a YAML list with spaces survives the command
-    line, summary.json has its keys, -log_view (printed at PetscFinalize) has our events."""
+    line, summary.json has its keys, -log_view (printed at PetscFinalize) has our events;
+    PETSc's own options that are used (by the smoother's solver, -da_processors_x by the
+    grid, -log_view at finalize) are not 'unknown', and the summary records the grid the
+    case asked for (issue 10, found as a new user would)."""
     out = tmp_path / "o"
     res = run_cli(CASES / "hydrostatic_column.yaml", "-time_dt", "0.005", "-time_steps", "7",
-                  "-output_dir", out, "-log_view", "-probes", "[{z: 1.5, dz: 1.0e-4}]")
+                  "-output_dir", out, "-log_view", "-probes", "[{z: 1.5, dz: 1.0e-4}]",
+                  "-smoothing_alpha", "0.2", "-smooth_ksp_type", "gmres",
+                  "-da_processors_x", "1")
     assert res.returncode == 0, res.stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["dt"] == 0.005 and s["steps"] == 7
+    assert s["dt"] == 0.005 and s["steps"] == 7 and s["cells"] == [64]
+    assert s["smoother_solver"] is not None
     assert s["probes"][0]["z0"] == 1.5  # a YAML list with spaces survives the command line
     for key in ("case", "ranks", "steps", "particles", "wall_time_s", "time_per_step_s",
                 "stage_times_s", "max_speed_final", "kinetic_energy_final", "kinetic_energy_max",

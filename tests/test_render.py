@@ -1,8 +1,14 @@
 """Off-screen renders (issue 10, item 2): `python -m hpm_petsc.render DIR` without a display
-writes one non-blank PNG per saved time of a 2D and a 3D run; bad arguments exit 2."""
+writes one non-blank PNG per saved time of a 2D and a 3D run; bad arguments exit 2.  The 2D
+run is rendered by a fresh `python -m hpm_petsc.render` (no DISPLAY in its environment), the
+3D one by the same main() in this process (DISPLAY removed for the call): one pyvista/VTK
+start-up fewer."""
+import contextlib
+import io
 import os
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -14,9 +20,9 @@ from hpm_petsc.run import run_case
 
 pytestmark = pytest.mark.serial  # spawns the renderer
 
-RUNS = {
-    "2d": ("conveyor_belt_small.yaml", 100),
-    "3d": ("rotating_conveyor_belt_small.yaml", 50),
+RUNS = {  # name: case, steps, rendered in a fresh process
+    "2d": ("conveyor_belt_small.yaml", 100, True),
+    "3d": ("rotating_conveyor_belt_small.yaml", 50, False),
 }
 
 
@@ -26,10 +32,24 @@ def render(*args):
                           capture_output=True, text=True, timeout=600, env=env, cwd=str(ROOT))
 
 
+def render_in_process(monkeypatch, *args):
+    """hpm_petsc.render.main in this process, with no display (the environment is restored
+    afterwards: main sets VTK_DEFAULT_OPENGL_WINDOW when there is no DISPLAY)."""
+    from hpm_petsc.render import main
+    for var in ("DISPLAY", "WAYLAND_DISPLAY", "VTK_DEFAULT_OPENGL_WINDOW"):
+        monkeypatch.delenv(var, raising=False)
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in args])
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
+
+
 def image_problems(rgb):
     """Why an RGB image (h, w, 3, uint8) does not look like a render; [] if it does."""
     grey = rgb.astype(float).mean(axis=2)
-    colours = len(np.unique(rgb.reshape(-1, 3), axis=0))
+    packed = (rgb[..., 0].astype(np.uint32) << 16) | (rgb[..., 1].astype(np.uint32) << 8) \
+        | rgb[..., 2]  # one integer per RGB triple: np.unique(axis=0) is ~50x slower
+    colours = len(np.unique(packed))
     background = np.all(rgb == rgb[0, 0], axis=2).mean()
     scene = rgb[:, : int(0.85 * rgb.shape[1])]  # left of the colour bar (it is red and blue)
     r, b = scene[..., 0].astype(int), scene[..., 2].astype(int)
@@ -57,12 +77,12 @@ def test_the_pixel_check_rejects_blank_and_flat_images():
 
 
 @pytest.mark.parametrize("name", list(RUNS))
-def test_render_writes_a_picture_per_saved_time(tmp_path, name):
-    case_file, steps = RUNS[name]
+def test_render_writes_a_picture_per_saved_time(tmp_path, monkeypatch, name):
+    case_file, steps, fresh = RUNS[name]
     case = load(case_file, time_steps=steps, output_field_times="[0.5, 1.0]",
                 output_plots="false", output_progress="false")
     run_case(case, tmp_path, PETSc.COMM_WORLD, say=lambda *a: None)
-    res = render(tmp_path)
+    res = render(tmp_path) if fresh else render_in_process(monkeypatch, tmp_path)
     assert res.returncode == 0, res.stderr
     times = read_fields(tmp_path / "fields.h5")["time"]
     paths = [tmp_path / f"render_t{t:g}.png" for t in times]

@@ -2,10 +2,14 @@
 T = 4: active over the whole run) and smoothing on, 200 steps straight against 100 steps with a
 checkpoint at step 100 and a restart for the remaining 100.
 
-At the same rank count the final particles are bit-identical (1 and 2 ranks); across 1 → 2 and
-2 → 1 ranks they agree to 1e-10; a checkpoint of another case or a damaged file is refused with
-status 2 and one line naming the file.  The in-process test runs under mpiexec -n 2 / -n 3 too
-(scripts/test) and also covers a checkpoint taken in the middle of a run."""
+At the same rank count the final particles are bit-identical; across rank counts (1 → n and
+n → 1) they agree to 1e-10; a checkpoint of another case or a damaged file is refused with
+status 2 and one line naming the file.  Everything runs in process on PETSc.COMM_WORLD (the
+command line through cli.main, conftest.cli_in_process), so in scripts/test the same checks
+run at 1 rank (serial pass) and at 2 and 3 ranks (mpiexec passes, which also resume across
+rank counts, COMM_WORLD ↔ COMM_SELF; every rank refuses a bad checkpoint together).  A real
+`mpiexec -n 2 python -m hpm_petsc ... -restart` resumed bit for bit: test_signals.  The
+in-process tests also cover a checkpoint taken in the middle of a run."""
 import json
 import pathlib
 import shutil
@@ -13,7 +17,7 @@ import shutil
 import h5py
 import numpy as np
 import pytest
-from conftest import CASES, PETSc, load, run_cli
+from conftest import CASES, PETSc, cli_in_process, load, parallel_only
 
 from hpm_petsc.errors import CaseError
 from hpm_petsc.io.checkpoint import open_checkpoint
@@ -23,6 +27,7 @@ from hpm_petsc.run import run_case
 
 CASE = CASES / "conveyor_belt_small.yaml"
 HEAT = ["-heating_Q0", "5", "-heating_period", "4", "-output_plots", "false"]
+KW = dict(heating_Q0=5.0, heating_period=4.0, output_plots="false")  # HEAT as overrides
 KEYS = ("X", "V", "theta", "mass", "gid")
 
 
@@ -31,33 +36,38 @@ def _ok(res):
     return res
 
 
+def _mpi():
+    return PETSc.COMM_WORLD.tompi4py()
+
+
 @pytest.fixture(scope="module")
-def belt(tmp_path_factory):
-    """Straight 200-step runs and 100-step runs with a checkpoint at 1 and 2 ranks."""
-    root = tmp_path_factory.mktemp("belt")
-    for n in (1, 2):
-        _ok(run_cli(CASE, *HEAT, "-time_steps", 200, "-output_dir", root / f"straight{n}", np=n))
-        _ok(run_cli(CASE, *HEAT, "-time_steps", 100, "-output_checkpoint_every", 100,
-                    "-output_dir", root / f"first{n}", np=n))
+def belt(shared_module_tmp):
+    """Through the command line on COMM_WORLD: the straight 200-step run and a 100-step run
+    with a checkpoint at step 100."""
+    root = shared_module_tmp
+    _ok(cli_in_process(CASE, *HEAT, "-time_steps", 200, "-output_dir", root / "straight"))
+    _ok(cli_in_process(CASE, *HEAT, "-time_steps", 100, "-output_checkpoint_every", 100,
+                       "-output_dir", root / "first"))
     return root
 
 
-def _resume(belt, written, ranks, name):
-    """Copy the first half's output dir and continue it there to step 200."""
-    out = belt / name
-    if not out.exists():
-        shutil.copytree(belt / f"first{written}", out)
-        res = _ok(run_cli(CASE, *HEAT, "-time_steps", 200, "-output_dir", out,
-                          "-restart", out / "checkpoint.h5", np=ranks))
+def _copy(src, dst):
+    if _mpi().rank == 0:
+        shutil.copytree(src, dst)
+    _mpi().Barrier()
+
+
+def test_restart_is_bit_identical(belt):
+    """The first half's output directory continued with -restart to step 200 (cli.main on
+    COMM_WORLD): the particles, the diagnostics series and the summary's keys of the straight
+    run, bitwise."""
+    out = belt / "resumed"
+    _copy(belt / "first", out)
+    res = _ok(cli_in_process(CASE, *HEAT, "-time_steps", 200, "-output_dir", out,
+                             "-restart", out / "checkpoint.h5"))
+    if _mpi().rank == 0:
         assert f"resuming at step 100 from {out / 'checkpoint.h5'}" in res.stdout
-    return out
-
-
-@pytest.mark.serial
-@pytest.mark.parametrize("ranks", [1, 2])
-def test_restart_is_bit_identical(belt, ranks):
-    out = _resume(belt, ranks, ranks, f"resumed{ranks}")
-    a = read_particles(belt / f"straight{ranks}" / "particles_final.h5")
+    a = read_particles(belt / "straight" / "particles_final.h5")
     b = read_particles(out / "particles_final.h5")
     assert b["attrs"]["step"] == 200 and b["attrs"]["time"] == a["attrs"]["time"]
     for k in KEYS:
@@ -65,73 +75,119 @@ def test_restart_is_bit_identical(belt, ranks):
     # the heating was on and moved the fluid: the comparison is not of a resting state
     assert np.abs(a["V"]).max() > 1e-3
     # the diagnostics continue the series: the same 21 records as the straight run, bitwise
-    da = read_diagnostics(belt / f"straight{ranks}" / "diagnostics.h5")
+    da = read_diagnostics(belt / "straight" / "diagnostics.h5")
     db = read_diagnostics(out / "diagnostics.h5")
     for k in ("time", "step", "kinetic", "total", "max_speed"):
         assert np.array_equal(da[k], db[k]), k
-    sa = json.loads((belt / f"straight{ranks}" / "summary.json").read_text())
+    sa = json.loads((belt / "straight" / "summary.json").read_text())
     sb = json.loads((out / "summary.json").read_text())
     assert sb["status"] == "ok" and sb["steps"] == 200 and sb["restart"]["step"] == 100
+    assert sb["ranks"] == _mpi().size
     for k in ("energy_rel_error_max", "kinetic_energy_max", "mass_final", "migrated_particles"):
         assert sa[k] == sb[k], k
+    _mpi().Barrier()
 
 
-@pytest.mark.serial
-@pytest.mark.parametrize("written, ranks", [(1, 2), (2, 1)])
-def test_restart_at_another_rank_count(belt, written, ranks):
-    """The particles are read in rank-0-first chunks and migrated: round-off agreement."""
-    out = _resume(belt, written, ranks, f"resumed{written}to{ranks}")
-    a = read_particles(belt / f"straight{written}" / "particles_final.h5")
-    b = read_particles(out / "particles_final.h5")
-    assert np.array_equal(a["gid"], b["gid"]) and np.array_equal(a["mass"], b["mass"])
-    for k in ("X", "V", "theta"):
-        rel = np.abs(a[k] - b[k]).max() / np.abs(a[k]).max()
-        assert rel < 1e-10, (k, rel)
-    assert json.loads((out / "summary.json").read_text())["restart"]["ranks_written"] == written
+def _serial_run(out, steps, **kw):
+    """The belt on rank 0 alone (COMM_SELF); the other ranks wait."""
+    if _mpi().rank == 0:
+        out.mkdir(exist_ok=True)
+        run_case(load("conveyor_belt_small.yaml", **dict(KW, time_steps=steps, **kw)), out,
+                 PETSc.COMM_SELF, say=lambda *a: None)
+    _mpi().Barrier()
 
 
-def _refused(res, needle, mpiexec=False):
-    """Status 2, one line naming the file, no traceback (under mpiexec: one line of ours, from
-    rank 0, next to mpiexec's own notice about the exit status)."""
+@parallel_only
+def test_restart_at_another_rank_count(belt, shared_tmp):
+    """COMM_WORLD (2, 3 ranks) ↔ one rank: the particles are read in rank-0-first chunks and
+    migrated — round-off agreement (1e-10 relative) with the straight run at the writer's rank
+    count, gids and masses exact."""
+    n = _mpi().size
+    _serial_run(shared_tmp / "straight1", 200)
+    _serial_run(shared_tmp / "first1", 100, output_checkpoint_every=100)
+    # written at one rank, resumed at n
+    out = shared_tmp / "resumed1to_n"
+    _copy(shared_tmp / "first1", out)
+    case = load("conveyor_belt_small.yaml", **dict(KW, time_steps=200))
+    ck = open_checkpoint(out / "checkpoint.h5", case, PETSc.COMM_WORLD)
+    assert ck.ranks == 1
+    run_case(case, out, PETSc.COMM_WORLD, restart=ck, say=lambda *a: None)
+    _mpi().Barrier()
+    # written at n ranks (the belt fixture), resumed at one
+    back = shared_tmp / "resumed_nto1"
+    _copy(belt / "first", back)
+    if _mpi().rank == 0:
+        ck = open_checkpoint(back / "checkpoint.h5", case, PETSc.COMM_SELF)
+        assert ck.ranks == n
+        run_case(case, back, PETSc.COMM_SELF, restart=ck, say=lambda *a: None)
+    _mpi().Barrier()
+    for written, straight, resumed in ((1, shared_tmp / "straight1", out),
+                                       (n, belt / "straight", back)):
+        a = read_particles(straight / "particles_final.h5")
+        b = read_particles(resumed / "particles_final.h5")
+        assert b["attrs"]["step"] == 200
+        assert np.array_equal(a["gid"], b["gid"]) and np.array_equal(a["mass"], b["mass"])
+        for k in ("X", "V", "theta"):
+            rel = np.abs(a[k] - b[k]).max() / np.abs(a[k]).max()
+            assert rel < 1e-10, (written, k, rel)
+        summary = json.loads((resumed / "summary.json").read_text())
+        assert summary["restart"]["ranks_written"] == written
+    _mpi().Barrier()
+
+
+def _refused(res, needle):
+    """Status 2, one line naming the file, no traceback (rank 0's line, nothing on the other
+    ranks).  Returns the line (None on ranks > 0)."""
     assert res.returncode == 2, res.stderr
     assert "Traceback" not in res.stderr + res.stdout
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip()
-             and (not mpiexec or ln.startswith("hpm_petsc"))]
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    if PETSc.COMM_WORLD.getRank() != 0:
+        assert not lines, res.stderr
+        return None
     assert len(lines) == 1, res.stderr
     assert lines[0].startswith("hpm_petsc: error: ") and needle in lines[0], lines[0]
     return lines[0]
 
 
-@pytest.mark.serial
-def test_foreign_and_damaged_checkpoints_are_refused(belt, tmp_path):
-    good = belt / "first1" / "checkpoint.h5"
-    col = tmp_path / "column"
-    _ok(run_cli(CASES / "hydrostatic_column.yaml", "-time_steps", 20,
-                "-output_checkpoint_every", 10, "-output_plots", "false", "-output_dir", col))
-    truncated = tmp_path / "truncated.h5"
-    truncated.write_bytes(good.read_bytes()[:good.stat().st_size // 2])
-    text = tmp_path / "text.h5"
-    text.write_text("not a checkpoint\n")
-    no_field = tmp_path / "no_field.h5"
-    shutil.copy(good, no_field)
-    with h5py.File(no_field, "a") as fh:
-        del fh["grid/pi_smooth"]
+def test_foreign_and_damaged_checkpoints_are_refused(belt_in_process, shared_tmp):
+    """In process through cli.main (every rank refuses together; rank 0 says it): a checkpoint
+    of another case, a truncated one, not HDF5, a missing field, no file, another parameter,
+    time.steps not beyond the checkpoint — status 2, one line naming the file, nothing
+    written."""
+    mpi = PETSc.COMM_WORLD.tompi4py()
+    good, _ = belt_in_process
+    col = shared_tmp / "column"
+    _ok(cli_in_process(CASES / "hydrostatic_column.yaml", "-time_steps", 20,
+                       "-output_checkpoint_every", 10, "-output_plots", "false",
+                       "-output_dir", col))
+    truncated = shared_tmp / "truncated.h5"
+    text = shared_tmp / "text.h5"
+    no_field = shared_tmp / "no_field.h5"
+    if mpi.rank == 0:
+        truncated.write_bytes(good.read_bytes()[:good.stat().st_size // 2])
+        text.write_text("not a checkpoint\n")
+        shutil.copy(good, no_field)
+        with h5py.File(no_field, "a") as fh:
+            del fh["grid/pi_smooth"]
+    mpi.Barrier()
     cases = [(col / "checkpoint.h5", "checkpoint of another case"),
              (truncated, "truncated"), (text, "not a readable HDF5 checkpoint"),
-             (no_field, "missing grid/pi_smooth"), (tmp_path / "none.h5", "no such checkpoint")]
+             (no_field, "missing grid/pi_smooth"), (shared_tmp / "none.h5", "no such checkpoint")]
     for path, needle in cases:
-        out = tmp_path / f"out_{path.stem}"
-        res = run_cli(CASE, *HEAT, "-time_steps", 200, "-output_dir", out, "-restart", path)
+        out = shared_tmp / f"out_{path.stem}"
+        res = cli_in_process(CASE, *HEAT, "-time_steps", 200, "-output_dir", out,
+                             "-restart", path)
         line = _refused(res, needle)
-        assert str(path) in line
+        assert line is None or str(path) in line
         assert not out.exists() or not any(out.iterdir())  # nothing written
-    # the same case with another parameter, at 2 ranks: every rank refuses, one line
-    res = run_cli(CASE, *HEAT, "-heating_Q0", "4", "-time_steps", 200, "-output_dir",
-                  tmp_path / "q4", "-restart", good, np=2)
-    assert "heating.Q0" in _refused(res, "checkpoint of another case", mpiexec=True)
-    # time.steps is the total: not beyond the checkpoint's step → refused
-    res = run_cli(CASE, *HEAT, "-time_steps", 100, "-output_dir", tmp_path / "short",
-                  "-restart", good)
+    # the same case with another parameter
+    res = cli_in_process(CASE, *HEAT, "-heating_Q0", "4", "-time_steps", 200, "-output_dir",
+                         shared_tmp / "q4", "-restart", good)
+    line = _refused(res, "checkpoint of another case")
+    assert line is None or "heating.Q0" in line
+    # time.steps is the total: not beyond the checkpoint's step (40) → refused
+    res = cli_in_process(CASE, *HEAT, "-time_steps", 40, "-output_dir", shared_tmp / "short",
+                         "-restart", good)
     _refused(res, "time.steps")
 
 
@@ -147,13 +203,14 @@ def test_open_checkpoint_checks_the_case(belt_in_process):
     assert "time.dt" in str(info.value) and str(path) in str(info.value)
 
 
-@pytest.fixture
-def belt_in_process(shared_tmp):
-    """40 steps in process with checkpoints every 20 (the last one taken inside step 40)."""
+@pytest.fixture(scope="module")
+def belt_in_process(shared_module_tmp):
+    """40 steps in process with checkpoints every 20 (the last one taken inside step 40);
+    read only by the tests that use it."""
     kw = dict(heating_Q0=5.0, heating_period=4.0, output_plots="false",
               output_field_times="[]", time_steps=40)
     case = load("conveyor_belt_small.yaml", **dict(kw, output_checkpoint_every=20))
-    out = shared_tmp / "ck"
+    out = shared_module_tmp / "ck"
     if PETSc.COMM_WORLD.getRank() == 0:
         out.mkdir()
     PETSc.COMM_WORLD.tompi4py().Barrier()

@@ -19,19 +19,23 @@ def run(case, outdir, comm=None):
     return run_case(case, outdir, comm or PETSc.COMM_WORLD, say=lambda *a: None)
 
 
-REST = {
-    "2.5D f-plane": ("geostrophic_balance_small.yaml", dict(geostrophic_amplitude=0)),
-    "3D f-plane": ("rotating_conveyor_belt_small.yaml", dict(heating_Q0=0)),
-    "3D beta-plane": ("beta_plane_small.yaml", dict(anomaly_amplitude=0)),
+REST = {  # name: case, overrides, steps (T = 30 in 2.5D at the case's Δt, 60 in 3D)
+    "2.5D f-plane": ("geostrophic_balance_small.yaml", dict(geostrophic_amplitude=0), 3000),
+    "3D f-plane": ("rotating_conveyor_belt_small.yaml", dict(heating_Q0=0, time_dt=0.04), 1500),
+    "3D beta-plane": ("beta_plane_small.yaml", dict(anomaly_amplitude=0, time_dt=0.04), 1500),
 }
 
 
 @pytest.mark.parametrize("name", sorted(REST))
 def test_rest_with_rotation_stays_at_rest(shared_tmp, name):
-    """Acceptance 1: the resting balanced state with f ≠ 0: max speed ≤ 1e-9 after 3000 steps."""
-    case_file, kw = REST[name]
-    s = run(load(case_file, time_steps=3000, output_every=500, **kw, **QUIET), shared_tmp)
-    assert s["status"] == "ok" and s["steps"] == 3000 and s["rotation"]["f0"] != 0
+    """Acceptance 1: the resting balanced state with f ≠ 0: max speed ≤ 1e-9 over T = 30 (2.5D,
+    3000 steps) and T = 60 (3D: 1500 steps of Δt = 0.04, twice the cases' Δt — the balance
+    is the discrete one at any Δt; measured max speed 2.4e-12 / 2.7e-12 at Δt = 0.04 and
+    2.9e-12 / 2.8e-12 over 3000 steps of 0.02)."""
+    case_file, kw, steps = REST[name]
+    s = run(load(case_file, time_steps=steps, output_every=steps // 6, **kw, **QUIET),
+            shared_tmp)
+    assert s["status"] == "ok" and s["steps"] == steps and s["rotation"]["f0"] != 0
     d = read_diagnostics(shared_tmp / "diagnostics.h5")
     assert np.max(d["max_speed"]) <= 1e-9
     assert np.max(d["hydrostatic_residual_max"]) <= 1e-9
@@ -96,42 +100,46 @@ def test_inertial_oscillation_turns_at_f(shared_tmp, f, steps):
 
 
 def energy_errors(tmp, case_file, dt, t_end, **kw):
+    """Energy error relative to the perturbation's energy, recorded every 0.2 in time."""
     case = load(case_file, time_dt=dt, time_steps=int(round(t_end / dt)),
-                output_every=max(int(round(0.1 / dt)), 1), perturbation_kind="velocity",
+                output_every=max(int(round(0.2 / dt)), 1), perturbation_kind="velocity",
                 perturbation_amplitude=0.01, perturbation_kx=1, **kw, **QUIET)
     s = run(case, tmp)
     d = read_diagnostics(tmp / "diagnostics.h5")
     return (d["total"] - d["total"][0]) / s["energy_scale"], d["time"]
 
 
-ENERGY = {
-    "2.5D f-plane": ("geostrophic_balance_small.yaml", 0.01, {}),
-    "3D f-plane": ("rotating_conveyor_belt_small.yaml", 0.02, dict(heating_Q0=0)),
-    "3D beta-plane": ("beta_plane_small.yaml", 0.02, {}),
+ENERGY = {  # Δt: twice the case's (0.01 in 2.5D, 0.02 in 3D); the Δt/2 run is at the case's
+    "2.5D f-plane": ("geostrophic_balance_small.yaml", 0.02, {}),
+    "3D f-plane": ("rotating_conveyor_belt_small.yaml", 0.04, dict(heating_Q0=0)),
+    "3D beta-plane": ("beta_plane_small.yaml", 0.04, {}),
 }
 
 
-@pytest.mark.serial  # 3000 + 1500 steps per configuration: once is enough
+@pytest.mark.serial  # 1500 + 375 steps per configuration: once is enough
 @pytest.mark.parametrize("name", sorted(ENERGY))
 def test_energy_with_rotation_second_order_no_drift(shared_tmp, name):
     """Acceptance 3: balanced state plus a smooth perturbation, rotation on: the modified
-    energy has no drift over 3000 steps and its error falls 3.5–4.5× when Δt halves
-    (Coriolis does no work).  The Δt/2 run covers the first quarter of the time and is
-    compared with the Δt run over the same window: the error envelope is set within the first
-    oscillations and the 3000-step run shows it does not grow (measured ratios over the
-    quarter / the whole run: 4.040 / 4.040 2.5D, 4.029 / 4.060 3D f-plane, 4.069 / 4.042 3D
-    β-plane).  The smoothing solve runs at rtol 1e-14: at the default 1e-10 the solve error
-    (≈ rtol × E_internal ≈ 1e-6 here) is a floor above the O(Δt²) error of these small
-    perturbations (measured ratios 2.0 and 1.3)."""
+    energy has no drift over T = 1500 Δt (30 in 2.5D, 60 in 3D) and its error falls 3.5–4.5×
+    when Δt halves (Coriolis does no work).  Δt is twice the case's: the same T as 3000 steps
+    of the case's Δt at half the cost.  The Δt/2 run covers the first eighth of the time and
+    is compared with the Δt run over the same window: the error envelope is set within the
+    first oscillations (by T/8 the error has reached 83 % / 95 % / 96 % of its maximum over T)
+    and the full-length run shows it does not grow (measured ratios over T/8: 4.022 2.5D,
+    4.113 3D f-plane, 4.143 3D β-plane; 4.022, 4.127, 4.052 with records every 0.1 rather
+    than 0.2; with the cases' Δt and 3000 steps 4.040, 4.029, 4.069 over T/4, the same growth
+    and slope measures).  The smoothing solve runs at rtol 1e-14: at the default 1e-10 the
+    solve error (≈ rtol × E_internal ≈ 1e-6 here) is a floor above the O(Δt²) error of these
+    small perturbations (measured ratios 2.0 and 1.3)."""
     case_file, dt, kw = ENERGY[name]
     kw = dict(kw, smoothing_rtol=1e-14)
-    t_end = 3000 * dt
+    t_end = 1500 * dt
     e1, t1 = energy_errors(shared_tmp, case_file, dt, t_end, **kw)
     half = len(e1) // 2
     assert np.abs(e1[half:]).max() < 1.5 * np.abs(e1[:half]).max(), "energy error grows"
     slope = np.polyfit(t1, e1, 1)[0] * t1[-1]
     assert abs(slope) < 0.2 * np.abs(e1).max()
-    window = t_end / 4
+    window = t_end / 8
     first = np.abs(e1[t1 <= window + 1e-9]).max()
     e2, _ = energy_errors(shared_tmp, case_file, dt / 2, window, **kw)
     ratio = first / np.abs(e2).max()
@@ -185,29 +193,69 @@ def test_ranks_agree_with_rotation(shared_tmp, case_file, kw, migrates):
         assert s["migrated_particles"] > 0
 
 
+DECOMPOSED = dict(inertial_u0=0.5, inertial_v0=0.3, perturbation_kind="velocity",
+                  perturbation_amplitude=0.2, time_steps=200, smoothing_rtol=1e-14)
+
+
+def _decomposed_agrees(a, b, s, label):
+    assert s["migrated_particles"] > 0 and s["mass_final"] == s["mass_initial"]
+    assert np.array_equal(a["gid"], b["gid"])
+    for key in ("X", "V", "theta"):
+        assert np.abs(a[key] - b[key]).max() <= 1e-10 * np.abs(a[key]).max(), (label, key)
+
+
 @pytest.mark.serial
 def test_decomposition_in_two_directions_agrees(tmp_path):
-    """Acceptance 4: the 3D f-plane run decomposed 2×2×1 (4 ranks, two horizontal
-    directions) and 3×1×1 (3 ranks, split in x rather than the default z) agrees with one
-    rank to 1e-10 relative while particles migrate; count, gids and exact mass conserved."""
+    """Acceptance 4: the 3D f-plane run decomposed 2×2×1 (4 ranks, two horizontal directions;
+    `mpiexec -n 4 python -m hpm_petsc -da_processors_x 2 -da_processors_y 2`) agrees with one
+    rank to 1e-10 relative while particles migrate; count, gids and exact mass conserved.  (The
+    split in x alone, 3×1×1, runs in process in the mpiexec -n 3 pass:
+    test_decomposition_split_in_x_agrees.)"""
     from conftest import CASES, run_cli
-    opts = ["-inertial_u0", "0.5", "-inertial_v0", "0.3", "-perturbation_kind", "velocity",
-            "-perturbation_amplitude", "0.2", "-time_steps", "200", "-smoothing_rtol", "1e-14",
-            "-output_plots", "false", "-output_progress", "false"]
+    opts = [a for k, v in DECOMPOSED.items() for a in (f"-{k}", str(v))]
+    opts += ["-output_plots", "false", "-output_progress", "false"]
     case = CASES / "inertial_oscillation_small.yaml"
     (tmp_path / "n1").mkdir()  # one rank: in process, the same case through run_case
-    run(load(case.name, inertial_u0=0.5, inertial_v0=0.3, perturbation_kind="velocity",
-             perturbation_amplitude=0.2, time_steps=200, smoothing_rtol=1e-14, **QUIET),
-        tmp_path / "n1", PETSc.COMM_SELF)
+    run(load(case.name, **DECOMPOSED, **QUIET), tmp_path / "n1", PETSc.COMM_SELF)
     a = read_particles(tmp_path / "n1" / "particles_final.h5")
-    for n, procs in ((4, (2, 2, 1)), (3, (3, 1, 1))):
-        out = tmp_path / f"n{n}"
-        res = run_cli(case, *opts, "-output_dir", out, "-da_processors_x", procs[0],
-                      "-da_processors_y", procs[1], "-da_processors_z", procs[2], np=n)
-        assert res.returncode == 0, res.stderr
-        b = read_particles(out / "particles_final.h5")
-        s = json.loads((out / "summary.json").read_text())
-        assert s["migrated_particles"] > 0 and s["mass_final"] == s["mass_initial"]
-        assert np.array_equal(a["gid"], b["gid"])
-        for key in ("X", "V", "theta"):
-            assert np.abs(a[key] - b[key]).max() <= 1e-10 * np.abs(a[key]).max(), (n, key)
+    out = tmp_path / "n4"
+    res = run_cli(case, *opts, "-output_dir", out, "-da_processors_x", 2,
+                  "-da_processors_y", 2, "-da_processors_z", 1, np=4)
+    assert res.returncode == 0, res.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["ranks"] == 4
+    _decomposed_agrees(a, read_particles(out / "particles_final.h5"), s, "2x2x1")
+
+
+@pytest.mark.skipif(PETSc.COMM_WORLD.getSize() != 3, reason="3×1×1: the mpiexec -n 3 pass")
+def test_decomposition_split_in_x_agrees(shared_tmp, monkeypatch):
+    """Acceptance 4, in process at 3 ranks: the 3D f-plane run decomposed 3×1×1 (split in x
+    rather than the default z; -da_processors_x 3 in PETSc's options, as on the command line)
+    agrees with one rank to 1e-10 relative while particles migrate; count, gids and exact mass
+    conserved."""
+    import hpm_petsc.run
+    from conftest import petsc_options
+    mpi = PETSc.COMM_WORLD.tompi4py()
+    par, ser = shared_tmp / "par", shared_tmp / "ser"
+    if mpi.rank == 0:
+        par.mkdir()
+        ser.mkdir()
+        run(load("inertial_oscillation_small.yaml", **DECOMPOSED, **QUIET), ser,
+            PETSc.COMM_SELF)
+    mpi.Barrier()
+    layouts = []
+    grid = hpm_petsc.run.Grid
+
+    def spy(*args, **kw):
+        g = grid(*args, **kw)
+        layouts.append(tuple(g.proc_sizes))
+        return g
+
+    monkeypatch.setattr(hpm_petsc.run, "Grid", spy)
+    with petsc_options(["-da_processors_x", "3", "-da_processors_y", "1",
+                        "-da_processors_z", "1"]):
+        s = run(load("inertial_oscillation_small.yaml", **DECOMPOSED, **QUIET), par)
+    assert layouts == [(3, 1, 1)]
+    _decomposed_agrees(read_particles(ser / "particles_final.h5"),
+                       read_particles(par / "particles_final.h5"), s, "3x1x1")
+    mpi.Barrier()

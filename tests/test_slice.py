@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import CASES, PETSc, cli_in_process, load, parallel_only, run_cli
+from conftest import CASES, PETSc, cli_in_process, load, parallel_only
 
 from hpm_petsc.io.diagnostics import read_diagnostics
 from hpm_petsc.io.fields import read_fields
@@ -19,10 +19,12 @@ def run(case, outdir, comm=None):
 
 
 def test_resting_slice_stays_at_rest(shared_tmp):
-    """Acceptance 1: Q0 = 0, max speed ≤ 1e-9 after 3000 steps (with α = 0.3927 smoothing)."""
-    s = run(load("conveyor_belt_small.yaml", heating_Q0=0, time_steps=3000, output_every=500,
-                 **QUIET), shared_tmp)
-    assert s["status"] == "ok" and s["steps"] == 3000
+    """Acceptance 1: Q0 = 0, max speed ≤ 1e-9 over T = 30 (with α = 0.3927 smoothing), in
+    1500 steps of Δt = 0.02, twice the case's: the balance is the discrete one at any Δt
+    (measured max speed 5.7e-12, and 5.1e-12 over 3000 steps of 0.01)."""
+    s = run(load("conveyor_belt_small.yaml", heating_Q0=0, time_dt=0.02, time_steps=1500,
+                 output_every=250, **QUIET), shared_tmp)
+    assert s["status"] == "ok" and s["steps"] == 1500
     assert s["max_speed_final"] <= 1e-9
     assert np.max(read_diagnostics(shared_tmp / "diagnostics.h5")["max_speed"]) <= 1e-9
 
@@ -39,21 +41,23 @@ def energy_error(shared_tmp, dt, t_end, consistent=True):
 
 @pytest.mark.serial  # three runs: once is enough
 def test_smoothed_force_conserves_energy_at_second_order(shared_tmp):
-    """Acceptance 2: heating off, smooth perturbation: no drift over 3000 steps, error falls
-    3.5–4.5× when Δt halves; with the second smoothing left out it does not converge.  The
-    Δt/2 and the inconsistent runs cover the first quarter (t ≤ 7.5), compared with the Δt run
-    over the same window: the error envelope is set by t ≈ 6 and the 3000-step run shows it
-    does not grow (measured ratio 3.94 over t ≤ 7.5 and over t ≤ 30; the inconsistent run's
-    error is 2300× the consistent one's by t = 7.5, 5200× by t = 30)."""
-    e1, t1 = energy_error(shared_tmp, 0.01, 30.0)
+    """Acceptance 2: heating off, smooth perturbation: no drift over T = 30, error falls
+    3.5–4.5× when Δt halves; with the second smoothing left out it does not converge.  Δt =
+    0.02 (twice the case's; 1500 steps) and 0.01.  The Δt/2 and the inconsistent runs cover
+    the first eighth (t ≤ 3.75), compared with the Δt run over the same window: by then the
+    error has reached 87 % of its maximum over T and the full-length run shows it does not
+    grow (measured ratio 3.80 over t ≤ 3.75, 3.87 over t ≤ 7.5, and 3.94 with Δt = 0.01 /
+    0.005 over t ≤ 7.5; the inconsistent run's error by t = 3.75 is 333× the consistent one's
+    over t ≤ 30, 695× by t = 7.5, 2300× by t = 7.5 at Δt = 0.01)."""
+    e1, t1 = energy_error(shared_tmp, 0.02, 30.0)
     half = len(e1) // 2
     assert np.abs(e1[half:]).max() < 1.5 * np.abs(e1[:half]).max()
-    window = 7.5
+    window = 3.75
     first = np.abs(e1[t1 <= window + 1e-9]).max()
-    e2, _ = energy_error(shared_tmp, 0.005, window)
+    e2, _ = energy_error(shared_tmp, 0.01, window)
     ratio = first / np.abs(e2).max()
     assert 3.5 <= ratio <= 4.5, ratio
-    bad, _ = energy_error(shared_tmp, 0.01, window, consistent=False)
+    bad, _ = energy_error(shared_tmp, 0.02, window, consistent=False)
     assert np.abs(bad).max() > 100 * np.abs(e1).max()
 
 
@@ -92,31 +96,36 @@ def test_small_conveyor_belt_parallel_matches_serial(shared_tmp):
     assert sp["kinetic_energy_final"] > 1e-8  # the heating did set the fluid in motion
 
 
-@pytest.mark.serial
-def test_cli_ranks_1_2_3_agree(tmp_path):
-    """Acceptance 6: mpiexec -n 2/3 agree with one rank to 1e-10 over 200 steps of the small
-    belt (the one-rank reference in process: the same case through run_case)."""
-    ref = tmp_path / "n1"
-    ref.mkdir()
-    run(load("conveyor_belt_small.yaml", time_steps=200, output_plots="false",
-             output_progress="false"), ref, PETSc.COMM_SELF)
-    out = {1: read_particles(ref / "particles_final.h5")}
-    for n in (2, 3):
-        d = tmp_path / f"n{n}"
-        res = run_cli(CASES / "conveyor_belt_small.yaml", "-time_steps", 200, "-output_dir", d,
-                      "-output_plots", "false", np=n)
-        assert res.returncode == 0, res.stderr
-        out[n] = read_particles(d / "particles_final.h5")
-        s = json.loads((d / "summary.json").read_text())
-        assert s["ranks"] == n
-        assert s["mass_final"] == s["mass_initial"] and s["particles_final"] == s["particles"]
-        start = read_particles(d / "particles_initial.h5")
-        assert np.array_equal(start["gid"], out[n]["gid"])          # none lost or duplicated
-        assert np.array_equal(start["mass"], out[n]["mass"])        # masses exactly conserved
-    for n in (2, 3):
-        agree(out[n], out[1], rel_v=1e-8)  # Q0 = 0.5: |V| ≤ 7.5e-5 (see agree)
-        assert np.array_equal(out[n]["mass"], out[1]["mass"])
-        assert np.array_equal(out[n]["gid"], out[1]["gid"])
+@parallel_only
+def test_cli_ranks_1_2_3_agree(shared_tmp):
+    """Acceptance 6: the command line (cli.main in process on COMM_WORLD: the mpiexec -n 2 and
+    -n 3 passes) agrees with one rank (run_case on COMM_SELF) to 1e-10 over 200 steps of the
+    small belt; summary, particle count and masses exact.  (`mpiexec -n 4 python -m
+    hpm_petsc` against one rank: test_rotation's decomposition test; `mpiexec -n 2 python -m
+    hpm_petsc` runs in test_signals and test_restart.)"""
+    mpi = PETSc.COMM_WORLD.tompi4py()
+    n = mpi.size
+    ref, d = shared_tmp / "n1", shared_tmp / f"n{n}"
+    if mpi.rank == 0:
+        ref.mkdir()
+        run(load("conveyor_belt_small.yaml", time_steps=200, output_plots="false",
+                 output_progress="false"), ref, PETSc.COMM_SELF)
+    mpi.Barrier()
+    res = cli_in_process(CASES / "conveyor_belt_small.yaml", "-time_steps", 200,
+                         "-output_dir", d, "-output_plots", "false")
+    assert res.returncode == 0, res.stderr
+    out = {1: read_particles(ref / "particles_final.h5"),
+           n: read_particles(d / "particles_final.h5")}
+    s = json.loads((d / "summary.json").read_text())
+    assert s["ranks"] == n
+    assert s["mass_final"] == s["mass_initial"] and s["particles_final"] == s["particles"]
+    start = read_particles(d / "particles_initial.h5")
+    assert np.array_equal(start["gid"], out[n]["gid"])          # none lost or duplicated
+    assert np.array_equal(start["mass"], out[n]["mass"])        # masses exactly conserved
+    agree(out[n], out[1], rel_v=1e-8)  # Q0 = 0.5: |V| ≤ 7.5e-5 (see agree)
+    assert np.array_equal(out[n]["mass"], out[1]["mass"])
+    assert np.array_equal(out[n]["gid"], out[1]["gid"])
+    mpi.Barrier()
 
 
 ACTIVATION_DT = 0.04  # E_kin(T)/max E_kin: 0.0782 / 0.00171 at Δt = 0.04, 0.0772 / 0.00168 at 0.01

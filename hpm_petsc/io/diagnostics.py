@@ -2,6 +2,7 @@
 record, so a run that stops early (blow-up, kill) keeps everything recorded until then."""
 import h5py
 import numpy as np
+from h5py import h5s
 
 
 class DiagnosticsFile:
@@ -26,14 +27,23 @@ class DiagnosticsFile:
                                            chunks=(4096, probes))
             for k, v in (attrs or {}).items():
                 self.fh.attrs[k] = v
+            # one record = one value per series: written through h5py's low-level calls on
+            # dataset ids kept here (the high-level lookup, resize and slicing cost ~8x more,
+            # which in runs that record every few steps is a good part of the step)
+            self._ids = [self.fh[n].id for n in self.names]
+            self._one = h5s.create_simple((1,))
+            self._value = np.empty(1)
 
     def append(self, record):
         if self.fh is None:
             return
-        for n in self.names:
-            ds = self.fh[n]
-            ds.resize((self.rows + 1,))
-            ds[self.rows] = record[n]
+        row = self.rows
+        for n, dsid in zip(self.names, self._ids):
+            dsid.set_extent((row + 1,))
+            space = dsid.get_space()
+            space.select_hyperslab((row,), (1,))
+            self._value[0] = record[n]
+            dsid.write(self._one, space, self._value)
         self.rows += 1
         self.fh.flush()
 
@@ -59,6 +69,7 @@ class DiagnosticsFile:
 
     def close(self):
         if self.fh is not None:
+            self._ids = []
             self.fh.close()
             self.fh = None
 
