@@ -158,7 +158,7 @@ class HeatingSection(Section):
     profile: Literal["sin2", "bump"] = Field(
         "sin2", description="s(t): sin²(πt/T) on [0, T] or a C∞ bump; zero after T")
     splitting: Literal["midpoint", "strang", "lagged"] = Field(
-        "midpoint", description="midpoint: heating at mid-drift, fused into the deposit (one "
+        "midpoint", description="midpoint: heating at mid-drift, a particle pass (one "
                                 "force evaluation per step, second order; Störmer–Verlet); "
                                 "strang: force re-evaluated after heating (2 per step); "
                                 "lagged: one force evaluation per step, first order")
