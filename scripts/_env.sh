@@ -55,6 +55,8 @@ hpm_setup() {
   "$HPM_VENV/bin/python" -c "import numpy, petsc4py; petsc4py.init([]); from petsc4py import PETSc; import numba, pydantic" \
       || { echo "hpm_petsc: environment check failed" >&2; exit 2; }
   echo "$want" > "$HPM_VENV/.hpm_stamp"
+  # compile the numba kernels of the cases once, now (on-disk cache; ≈ 30 s on a fresh clone)
+  "$HPM_VENV/bin/python" -m hpm_petsc.warmup || echo "hpm_petsc: kernel warm-up failed (harmless: they compile on first use)" >&2
 }
 
 hpm_setup
