@@ -3,7 +3,8 @@
 The compiled kernels (`cache=True`) are kept next to their sources (__pycache__); a fresh
 clone has none, and the first run of each kernel compiles it (≈ 1–3 s each, ≈ 30 s for all).
 The set-up (scripts/_env.sh, when it builds the environment) runs this once: a few steps of
-each HPM scene and integrator choice, in one process, output in a temporary directory.  It
+each HPM scene and integrator choice and of the §2 model problems, output in a temporary
+directory.  It
 changes no result, only when the compilation happens.
 """
 import sys
@@ -22,6 +23,11 @@ RUNS = [
     ("beta_plane_small.yaml", []),
     ("rotating_conveyor_belt_small.yaml", []),
 ]
+# the §2 model problems (their own schema: no time_steps; one ε, no plots)
+ADIABATIC = ["-physics_eps_list", "[0.1]", "-output_plot", "false"]
+RUNS += [("two_oscillators.yaml", ADIABATIC + ["-integrator_name", name])
+         for name in ("verlet", "yoshida4", "yoshida6", "rk4", "gbs")]
+RUNS += [("slow_fast.yaml", ADIABATIC), ("varying_oscillator.yaml", ADIABATIC)]
 
 
 def main():
@@ -31,7 +37,8 @@ def main():
     failed = 0
     with tempfile.TemporaryDirectory() as tmp:
         for k, (case, extra) in enumerate(RUNS):
-            cmd = [sys.executable, "-m", "hpm_petsc", str(cases / case), *QUIET, *extra,
+            quiet = QUIET if extra[:1] != ADIABATIC[:1] else []
+            cmd = [sys.executable, "-m", "hpm_petsc", str(cases / case), *quiet, *extra,
                    "-output_dir", f"{tmp}/{k}"]
             res = subprocess.run(cmd, capture_output=True, text=True)
             if res.returncode:

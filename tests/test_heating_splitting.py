@@ -43,6 +43,7 @@ def _setup(dim, rng, n=400):
     vec = grid.global_vec()  # a field > 0 with ghosts consistent with their owners
     vec.getArray()[:] = 1.0 + rng.uniform(0.0, 0.5, vec.getLocalSize())
     P = grid.to_local(vec).getArray().copy()
+    P.setflags(write=False)  # read-only, as the engine passes fields (the same compiled kernels)
     vec.destroy()
     return grid, X, V, vmap, P
 
