@@ -88,36 +88,13 @@ def run_cli(*args, np=None, timeout=600):
                           cwd=str(ROOT))
 
 
-def _is_number(tok):
-    try:
-        float(tok)
-        return True
-    except ValueError:
-        return False
-
-
-def _option_pairs(argv):
-    """{name: value} of the -name [value] tokens of argv, as PETSc reads a command line."""
-    out, i = {}, 0
-    while i < len(argv):
-        tok = argv[i]
-        if len(tok) > 1 and tok[0] == "-" and not _is_number(tok):
-            nxt = argv[i + 1] if i + 1 < len(argv) else None
-            if nxt is not None and (not nxt.startswith("-") or _is_number(nxt)):
-                out[tok[1:]] = nxt
-                i += 2
-                continue
-            out[tok[1:]] = ""
-        i += 1
-    return out
-
-
 @contextlib.contextmanager
 def petsc_options(argv):
     """Put the -name value pairs of argv in PETSc's options database for the block (as
     petsc4py.init(argv) does in a fresh process), then remove them again."""
     opts = PETSc.Options()
-    given = {k: v for k, v in _option_pairs(list(argv)).items() if k != "help"}
+    from hpm_petsc.cli import _argv_options  # how the CLI reads -name value pairs
+    given = {k: v for k, v in _argv_options(list(argv)).items() if k != "help"}
     added = [k for k in given if not opts.hasName(k)]  # (-help: PETSc would print its own)
     for k in added:
         opts.setValue(k, given[k] if given[k] != "" else None)

@@ -56,6 +56,14 @@ def mode(grid, ks):
     return fill(grid, fn)
 
 
+def gamma_pair(sm, grid, u, w):
+    """(<ΓAu, w>, <u, ΓAw>): equal when ΓA is symmetric."""
+    au, aw = smooth(sm, grid, u), smooth(sm, grid, w)
+    au.pointwiseMult(au, grid.gamma)
+    aw.pointwiseMult(aw, grid.gamma)
+    return au.dot(w), u.dot(aw)
+
+
 def max_rel_err(grid, got, want):
     g, w = grid.owned(got), grid.owned(want)
     mpi = grid.comm.tompi4py()
@@ -177,10 +185,7 @@ def test_gamma_smoother_symmetric(cells, periodic, levels):
     rng = np.random.default_rng(7 + grid.comm.getRank())
     grid.owned(u)[...] = rng.standard_normal(grid.owned_shape)
     grid.owned(v)[...] = rng.standard_normal(grid.owned_shape)
-    au, av = smooth(sm, grid, u), smooth(sm, grid, v)
-    au.pointwiseMult(au, grid.gamma)
-    av.pointwiseMult(av, grid.gamma)
-    lhs, rhs = au.dot(v), u.dot(av)
+    lhs, rhs = gamma_pair(sm, grid, u, v)
     assert abs(lhs - rhs) <= 1e-9 * max(abs(lhs), abs(rhs))
     sm.destroy()
     grid.destroy()
@@ -347,11 +352,9 @@ def test_exact_gamma_smoother_symmetric(cells, periodic, solver):
     grid = make_grid(cells, periodic)
     sm = HelmholtzSmoother(grid, 0.5, solver=solver)
     u, w = hash_field(grid), hash_field(grid, salt=3.3)
-    au, aw = smooth(sm, grid, u), smooth(sm, grid, w)
+    au = smooth(sm, grid, u)
     assert abs(grid.gamma.dot(au) - grid.gamma.dot(u)) <= 1e-14 * grid.gamma.dot(u)
-    au.pointwiseMult(au, grid.gamma)
-    aw.pointwiseMult(aw, grid.gamma)
-    lhs, rhs = au.dot(w), u.dot(aw)
+    lhs, rhs = gamma_pair(sm, grid, u, w)
     assert abs(lhs - rhs) <= 1e-14 * max(abs(lhs), abs(rhs))
     sm.destroy()
     grid.destroy()

@@ -107,6 +107,18 @@ def model_vecs(model):
     return out
 
 
+def _grid_vecs(viewer, vecs, op):
+    """op(vec) for each (name, vec) in the viewer's /grid group, the Vec named `name` for it
+    (the HDF5 dataset name) and its own name restored after."""
+    viewer.pushGroup("/grid")
+    for name, vec in vecs:
+        old = vec.getName()
+        vec.setName(name)
+        op(vec)
+        vec.setName(old)
+    viewer.popGroup()
+
+
 def _ownership(grid):
     return json.dumps([[int(v) for v in r] for r in grid.da.getOwnershipRanges()])
 
@@ -126,13 +138,7 @@ def write_checkpoint(path, run, info):
         viewer.pushGroup("/particles")
         view_fields(viewer, particles, names)
         viewer.popGroup()
-        viewer.pushGroup("/grid")
-        for name, vec in vecs:
-            old = vec.getName()
-            vec.setName(name)
-            viewer.view(vec)
-            vec.setName(old)
-        viewer.popGroup()
+        _grid_vecs(viewer, vecs, viewer.view)
     finally:
         viewer.destroy()
     mpi.Barrier()
@@ -204,13 +210,7 @@ class Checkpoint:
             viewer.pushGroup("/particles")
             load_fields(viewer, particles, self.particle_fields, counts[mpi.rank])
             viewer.popGroup()
-            viewer.pushGroup("/grid")
-            for name, vec in vecs:
-                old = vec.getName()
-                vec.setName(name)
-                vec.load(viewer)
-                vec.setName(old)
-            viewer.popGroup()
+            _grid_vecs(viewer, vecs, lambda vec: vec.load(viewer))
         finally:
             viewer.destroy()
         if not same:
