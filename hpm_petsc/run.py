@@ -177,7 +177,7 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
         scale = energy_scale(run, e0)
         probe_series["time"].append(0.0)
         if probes:
-            for k, v in probes.row(run).items():
+            for k, v in probes.row(run, 0.0).items():
                 probe_series[k].append(v)
         n0 = 0
     else:
@@ -228,7 +228,7 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
                 fields.maybe_write(t)
         if probes:
             probe_series["time"].append(t)
-            for k, v in probes.row(run).items():
+            for k, v in probes.row(run, t).items():
                 probe_series[k].append(v)
         if (n + 1) % every == 0 or n + 1 == steps:
             record(n + 1, t)

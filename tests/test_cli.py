@@ -27,7 +27,7 @@ NAMES = {
     "beta_without_y_walls": "rotation.beta: ", "binary": "cannot read case file",
     "dimension_mismatch": "grid.lower: ", "displacement_off_grid": "perturbation.amplitude: ",
     "empty": "empty case file", "empty_grid": "grid.lower: ",
-    "geostrophic_without_f": "rotation.f0: ", "huge_cells": "grid.cells.0: ",
+    "geostrophic_without_f": "rotation.f0: ", "heating_probes_without_probes": "heating.targets: ", "huge_cells": "grid.cells.0: ",
     "inf_cp": "physics.cp: ", "mg_cannot_coarsen": "grid.cells.0: ",
     "missing_problem": "problem: missing", "nan_dt": "time.dt: ",
     "negative_bottom": "grid.lower.0: ", "negative_dt": "time.dt: ",

@@ -157,6 +157,9 @@ class HeatingSection(Section):
     period: Positive = Field(30.0, description="activation period T")
     profile: Literal["sin2", "bump"] = Field(
         "sin2", description="s(t): sin²(πt/T) on [0, T] or a C∞ bump; zero after T")
+    targets: Literal["all", "probes"] = Field(
+        "all", description="the particles heated: all, or only the massless probes (a parcel "
+                           "heated in an environment that stays at rest: the E_os/ω study)")
     splitting: Literal["midpoint", "strang", "lagged"] = Field(
         "midpoint", description="midpoint: heating at mid-drift, a particle pass (one "
                                 "force evaluation per step, second order; Störmer–Verlet); "
@@ -252,6 +255,9 @@ class HPMCase(Section):
             for key in ("heat_centre", "cool_centre"):
                 if len(getattr(h, key)) != d:
                     raise KeyedValueError(f"heating.{key}", f"needs {d} values (x, ..., z)")
+            if h.targets == "probes" and not self.probes:
+                raise KeyedValueError("heating.targets", "'probes' needs probes (the probes "
+                                      "section is empty)")
         if self.perturbation.kind != "none" and self.perturbation.amplitude == 0.0:
             raise KeyedValueError("perturbation.amplitude", f"must be > 0 for kind "
                                   f"'{self.perturbation.kind}'")

@@ -2,47 +2,89 @@
 
 Frozen field:  δZ̈ = −ω² δZ with ω² = θ_k Σ_i π_i ∂²_Z ψ_i(X_k)  (compiled second-derivative
 gather); for the column's π⁰ = a + 1/z² and θ = −g/∂_Zπ⁰ this is ≈ 3g/z.
-Oscillatory energy (3.17), per probe at each step, with the displacement from the current
-equilibrium taken from the same gather (one Newton step of θ ∂_Zπ*(Z) = −g):
-    δZ = −A_z/ω²,  E_os = ½[(δŻ)² + ω² δZ²] = ½[w² + A_z²/ω²],
-and E_os/ω, the candidate adiabatic invariant under slow heating.
+
+Oscillatory energy (3.17), per probe at each step, about the probe's current equilibrium: the
+height Z_eq on its vertical where θ_k ∂_Zπ*(Z_eq) = −g (Newton, a fixed 4 iterations from Z),
+and the exact frozen-field energy of the probe above it,
+
+    E_os = ½ (w − Ż_eq)² + θ_k [π*(Z) − π*(Z_eq)] + g (Z − Z_eq),   ω² = θ_k ∂²_Zπ*(Z_eq),
+
+which is (3.17), ½[(δŻ)² + ω²δZ²] with δZ = Z − Z_eq, to O(δZ³).  Under heating the
+equilibrium moves: differentiating θ ∂_Zπ*(Z_eq) = −g in time with π* held (the frozen
+field), Ż_eq = (θ̇_k/θ_k) g/ω² with θ̇_k = Q(X_k, t)/π*(X_k) (3.7); without it the drift of
+the equilibrium would enter E_os as a cross term 2 w Ż_eq, of relative size 2Ż_eq/(ω δZ).
+E_os/ω is the candidate adiabatic invariant under slow heating (but see docs/
+adiabatic_balance.md: with θ̇ = Q/π* the heating is stronger at the top of the orbit and the
+invariant is E_os/(ω π*(Z_eq)) instead).  Recorded per step: z, E_os, E_os_over_omega, w,
+dz = Z − Z_eq, omega, pi_eq = π*(Z_eq).  The Newton and the gathers run on the global probe list: each point is
+evaluated by the rank that owns it and summed over ranks, so every rank holds the same values
+and the number of ranks does not change them.
 """
 import numpy as np
 
 from .base import Diagnostic
 
+NEWTON = 4
+
 
 class Probes(Diagnostic):
-    """Per-step rows probes/z, probes/E_os, probes/E_os_over_omega (ordered by probe index)."""
+    """Per-step rows probes/<name> for the names of per_step (ordered by probe index)."""
 
-    per_step = ("z", "E_os", "E_os_over_omega")
+    per_step = ("z", "E_os", "E_os_over_omega", "w", "dz", "omega", "pi_eq")
 
     def __init__(self, run):
         bg = run.background
         self.n = bg.n_probes
         self.first = bg.n_massive
 
-    def row(self, run):
-        """Collective: arrays (n_probes,) for each per-step name."""
-        n = self.n
-        out = np.zeros((3, n))
-        with run.particles.fields("X", "gid") as (X, gid):
+    def _state(self, run):
+        """Positions (n, d), w, θ of every probe, on every rank."""
+        n, d = self.n, run.grid.dim
+        buf = np.zeros((n, d + 2))
+        with run.particles.fields("X", "V", "theta", "gid") as (X, V, th, gid):
             sel = gid >= self.first
-            Xp = X[sel].copy()
             idx = (gid[sel] - self.first).astype(int)
-        d2 = run.model.second_z(run.model.pi_star, Xp)  # collective (ghost update)
-        with run.particles.fields("V", "A", "theta", "gid") as (V, A, th, gid):
-            sel = gid >= self.first
-            w2 = th[sel] * d2
-            w, az = V[sel, -1], A[sel, -1]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                eos = 0.5 * (w * w + az * az / w2)
-                out[1, idx] = eos
-                out[2, idx] = eos / np.sqrt(w2)
-            out[0, idx] = Xp[:, -1]
+            buf[idx, :d] = X[sel]
+            buf[idx, d] = V[sel, -1]
+            buf[idx, d + 1] = th[sel]
         if run.mpi.size > 1:
-            out = run.mpi.allreduce(out)
-        return dict(zip(self.per_step, out))
+            buf = run.mpi.allreduce(buf)
+        return buf[:, :d], buf[:, d], buf[:, d + 1]
+
+    def _at(self, run, kernel, field, P):
+        """kernel(field, P) for the global points P: each by its owner, summed (collective)."""
+        out = np.zeros(P.shape[0]) if kernel != "gradient" else np.zeros(P.shape)
+        mine = run.particles.owners(P) == run.particles.rank
+        model = run.model
+        fn = dict(value=model.interpolate, second=model.second_z,
+                  gradient=model.frozen_field_gradient)[kernel]
+        out[mine] = fn(field, np.ascontiguousarray(P[mine]))
+        return run.mpi.allreduce(out) if run.mpi.size > 1 else out
+
+    def row(self, run, t=0.0):
+        """Collective: arrays (n_probes,) for each per-step name at time t."""
+        X, w, th = self._state(run)
+        pi, g = run.model.pi_star, run.case.physics.g
+        lo, hi = float(run.grid.lower[-1]), float(run.grid.upper[-1])
+        margin = 1e-9 * (hi - lo)
+        P = X.copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for _ in range(NEWTON):  # the same count on every rank
+                dz = self._at(run, "gradient", pi, P)[:, -1]
+                d2 = self._at(run, "second", pi, P)
+                step = np.where(d2 > 0, (th * dz + g) / (th * d2), 0.0)
+                P[:, -1] = np.clip(P[:, -1] - np.nan_to_num(step), lo + margin, hi - margin)
+            d2 = self._at(run, "second", pi, P)
+            vz = self._at(run, "value", pi, X)
+            veq = self._at(run, "value", pi, P)
+            w2 = th * d2
+            zdot = 0.0
+            if run.heating is not None:
+                zdot = run.heating.rate(X, t) / vz / th * g / w2
+            eos = 0.5 * (w - zdot) ** 2 + th * (vz - veq) + g * (X[:, -1] - P[:, -1])
+            omega = np.where(w2 > 0, np.sqrt(w2), np.nan)
+            return dict(z=X[:, -1].copy(), E_os=eos, E_os_over_omega=eos / omega, w=w,
+                        dz=X[:, -1] - P[:, -1], omega=omega, pi_eq=veq)
 
     def summary(self, run, probe_series):
         """Measured frequency of each probe next to the frozen-field prediction."""

@@ -4,7 +4,8 @@
     s(t)    = sin²(πt/T) on [0, T]           (profile 'sin2', default)
             = exp(1 − 1/(1 − (2t/T − 1)²))   (profile 'bump', C^∞, peak 1 at T/2)
             = 0 after T.
-Distances are taken periodically in periodic directions.
+Distances are taken periodically in periodic directions.  With targets: probes only the
+massless particles are heated (the massive ones keep their θ).
 """
 import numba
 import numpy as np
@@ -20,6 +21,7 @@ class ConveyorBelt:
         self.cool = np.asarray(section.cool_centre, float)
         self.T = float(section.period)
         self.profile_name = section.profile
+        self.probes_only = getattr(section, "targets", "all") == "probes"
         self.length = grid.upper - grid.lower
         self.periodic = grid.periodic.astype(bool)
         self._iperiodic = grid.periodic.astype(np.int64)
@@ -34,29 +36,52 @@ class ConveyorBelt:
         u = 2.0 * t / T - 1.0
         return float(np.exp(1.0 - 1.0 / (1.0 - u * u)))
 
+    def rate(self, X, t):
+        """Q(X_k, t) at positions X (n, d), numpy (diagnostics; the steppers use the kernels)."""
+        s = self.profile(t)
+        if s == 0.0 or self.Q0 == 0.0:
+            return np.zeros(X.shape[0])
+        G = []
+        for c in (self.heat, self.cool):
+            dx = X - c
+            dx = np.where(self.periodic, dx - self.length * np.round(dx / self.length), dx)
+            G.append(np.exp(-np.sum(dx * dx, axis=1) / (2.0 * self.sigma ** 2)))
+        return self.Q0 * s * (G[0] - G[1])
+
     def active(self, t):
         return self.Q0 != 0.0 and self.profile(t) != 0.0
 
-    def update(self, theta, X, pi_p, h, t):
+    def update(self, theta, X, pi_p, h, t, mass=None):
         """θ_k += h Q(X_k, t)/π(X_k) in place (compiled).  Returns −1, or the first particle
-        with π ≤ 0 (nothing is written for it)."""
+        with π ≤ 0 (nothing is written for it).  mass: needed with targets: probes."""
         s = self.profile(t)
         if s == 0.0 or self.Q0 == 0.0:
             return -1
-        return _heat(theta, X, pi_p, h * self.Q0 * s, self.heat, self.cool,
-                     1.0 / (2.0 * self.sigma ** 2), self.length, self.periodic.astype(np.int64))
+        if self.probes_only:
+            keep = mass > 0
+            kept = theta[keep]
+        k = _heat(theta, X, pi_p, h * self.Q0 * s, self.heat, self.cool,
+                  1.0 / (2.0 * self.sigma ** 2), self.length, self.periodic.astype(np.int64))
+        if self.probes_only:
+            theta[keep] = kept
+        return k
 
 
-    def midpoint(self, theta, X, V, vmap, pi_now, pi_prev, h, t):
+    def midpoint(self, theta, X, V, vmap, pi_now, pi_prev, h, t, mass=None):
         """The midpoint heating of one step (kernels/midpoint_heat.py): θ_k += h Q(X_mid, t)/P
         with X_mid = X − (h/2)V, P = 1.5 π_now − 0.5 π_prev; π_prev ← π_now.  t is the step's
-        midpoint time.  Returns −1 or the first particle with P ≤ 0."""
+        midpoint time.  Returns −1 or the first particle with P ≤ 0.  mass: needed with
+        targets: probes."""
         n = X.shape[0]
         if self._G.shape[0] != 2 * n:
             self._G = np.zeros(2 * n)
         heat_exponents(X, V, vmap, 0.5 * h, self.heat, self.cool, 1.0 / (2.0 * self.sigma ** 2),
                        self.length, self._iperiodic, self._G)
         np.exp(self._G, out=self._G)  # numpy's vectorised exp (libm's is ~10× slower here)
+        if self.probes_only:
+            keep = mass > 0
+            self._G[:n][keep] = 0.0
+            self._G[n:][keep] = 0.0
         return heat_update(theta, self._G, pi_now, pi_prev, h * self.Q0 * self.profile(t))
 
 

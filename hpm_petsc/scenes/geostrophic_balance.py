@@ -13,6 +13,7 @@ from pydantic import Field, model_validator
 
 from ..config.base import Finite, PositiveInt, Section
 from ..config.hpm_schema import HPMCase, KeyedValueError
+from ..diagnostics.base import Diagnostic
 from ..initialisation.geostrophic import add_uniform_velocity, set_geostrophic_velocity
 from .base import Scene
 
@@ -57,6 +58,41 @@ class GeostrophicBalance(Scene):
         set_geostrophic_velocity(run)
         if self.case.geostrophic.u0:
             add_uniform_velocity(run, self.case.geostrophic.u0, 0.0)
+
+    def diagnostics(self, run):
+        return [AgeostrophicModes(run)]
+
+
+class AgeostrophicModes(Diagnostic):
+    """The first horizontal Fourier mode of the ageostrophic velocity, first baroclinic
+    weighting: ag_mode_{u,v}_{cos,sin} = Σ m_k q_k c(x_k) (z_k − z_c) / Σ m_k with q = u − u_g
+    or v − v_g, c = cos or sin of 2π(x − x_lo)/L and z_c the heating's height (the domain's
+    middle without heating).  Their spectrum after a heating gives the frequency of the
+    inertia–gravity waves left behind (scripts/study_ageostrophic.py); E_ag alone cannot, an
+    inertial oscillation keeps it constant."""
+
+    names = ("ag_mode_u_cos", "ag_mode_u_sin", "ag_mode_v_cos", "ag_mode_v_sin")
+
+    def __init__(self, run):
+        g, h = run.case.grid, run.case.heating
+        self.x0 = float(g.lower[0])
+        self.k = 2.0 * np.pi / float(g.upper[0] - g.lower[0])
+        self.zc = (float(h.heat_centre[-1]) if h.Q0 != 0.0 and len(h.heat_centre) == g.dim
+                   else 0.5 * float(g.lower[-1] + g.upper[-1]))
+
+    def compute(self, run):
+        with run.particles.fields("X", "V", "A", "mass") as (X, V, A, m):
+            massive = m > 0
+            ug = run.rotation.balanced_velocity(X[massive], A[massive])
+            Xm, mm = X[massive], m[massive]
+            w = mm * (Xm[:, -1] - self.zc)
+            ph = self.k * (Xm[:, 0] - self.x0)
+            c, s = np.cos(ph), np.sin(ph)
+            du, dv = V[massive, 0] - ug[:, 0], V[massive, 1] - ug[:, 1]
+            sums = np.array([np.dot(w * c, du), np.dot(w * s, du), np.dot(w * c, dv),
+                             np.dot(w * s, dv), np.sum(mm)])
+        sums = run.mpi.allreduce(sums)
+        return dict(zip(self.names, sums[:4] / sums[4]))
 
 
 SCENE = GeostrophicBalance

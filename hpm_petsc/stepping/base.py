@@ -69,11 +69,11 @@ class Stepper:
         self.warm_up()
         if self.heating is not None:
             empty = np.zeros((0, self.grid.dim))
-            self.heating.update(np.zeros(0), empty, np.zeros(0), 0.0, 0.5 * self.heating.T)
+            z = np.zeros(0)
+            self.heating.update(z, empty, z, 0.0, 0.5 * self.heating.T, z)
             if self.midpoint:
-                z = np.zeros(0)
                 self.heating.midpoint(z, empty, np.zeros((0, self.particles.vdim)), self.vmap,
-                                      z, z, 0.0, 0.5 * self.heating.T)
+                                      z, z, 0.0, 0.5 * self.heating.T, z)
         if force:
             self.force(0, 0.0)
             if self.midpoint:  # π*^{−1} := π*^0 in the first step
@@ -95,8 +95,8 @@ class Stepper:
         bad = None
         with self.timers("heat"):
             pi_p = self.model.exner_at_particles()  # collective
-            with self.particles.fields("X", "theta") as (X, th):
-                k = self.heating.update(th, X, pi_p, h, t)
+            with self.particles.fields("X", "theta", "mass") as (X, th, m):
+                k = self.heating.update(th, X, pi_p, h, t, m)
                 if k >= 0:
                     bad = f"non-positive Exner function {pi_p[k]} at {X[k]} in the heating"
         self.stale = True
@@ -169,10 +169,10 @@ class Stepper:
         bad = None
         tm = t + 0.5 * self.dt
         with self.timers("heat"):
-            with self.particles.fields("X", "V", "theta", *MIDPOINT_FIELDS) as (X, V, th, now,
-                                                                                 prev):
+            with self.particles.fields("X", "V", "theta", "mass", *MIDPOINT_FIELDS) as (
+                    X, V, th, m, now, prev):
                 if self.heating.active(tm):
-                    k = self.heating.midpoint(th, X, V, self.vmap, now, prev, self.dt, tm)
+                    k = self.heating.midpoint(th, X, V, self.vmap, now, prev, self.dt, tm, m)
                     if k >= 0:
                         bad = (f"non-positive extrapolated Exner function "
                                f"{1.5 * now[k] - 0.5 * prev[k]} at {X[k]} in the heating")

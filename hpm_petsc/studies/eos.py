@@ -1,0 +1,81 @@
+"""E_os/ω under slow heating (§3.2.3, (3.17); issue 8): measurements of scripts/study_eos.py
+from a run's probe series (diagnostics/buoyancy.py: E_os about the moving equilibrium, ω and
+π*(Z_eq) per step).
+
+A massless probe oscillating about its equilibrium Z_eq is heated, θ̇ = Q/π*(Z) (3.7), with
+Q uniform in space; its θ grows, Z_eq rises (θ ∂_Zπ* = −g) and ω² = θ ∂²_Zπ*(Z_eq) changes.
+E_os/ω would be the adiabatic invariant if θ̇ were the same all along the orbit.  It is not:
+the parcel is heated more at the top of its orbit, where π* is smaller, and the orbit average
+adds ⟨dE_os/dt⟩ = −θ̇ (π*′)² ⟨δZ²⟩/π* to the adiabatic change.  With θ̇ = −θπ*″Ż_eq/π*′ (from
+the moving equilibrium) this is d ln(E_os/ω) = d ln π*(Z_eq): it is
+
+    J_π = E_os / (ω π*(Z_eq))
+
+that is invariant, to leading order in the amplitude, for any background; E_os/ω changes by
+the factor π*(Z_eq,end)/π*(Z_eq,0) however slow the heating (−6.2 % for z: 1 → 1.76 in the
+paper's π⁰ = 10 + 1/z²).
+
+What J_π keeps of the ramp: the first-order adiabatic oscillation (at 2ω, ∝ 1/T: J_pi_osc_max,
+J_π minus its mean over one period), the lag of the orbit behind the moving equilibrium
+(∝ 1/(aT²)) and an anharmonic offset of E_os/ω against the true action (∝ a², independent
+of T); J_pi_max_dev holds all three.
+"""
+import numpy as np
+
+
+def probe_response(series, T, probe=0):
+    """Changes of E_os, ω, E_os/ω and J_π over a heating on [0, T] for one probe; the values
+    'after' are means over the records after T.  series: diagnostics.h5's probes/* arrays."""
+    t = np.asarray(series["probes/time"])
+    e = np.asarray(series["probes/E_os"])[:, probe]
+    om = np.asarray(series["probes/omega"])[:, probe]
+    pe = np.asarray(series["probes/pi_eq"])[:, probe]
+    z = np.asarray(series["probes/z"])[:, probe] - np.asarray(series["probes/dz"])[:, probe]
+    J = e / om
+    Jp = J / pe
+    after = t > T
+    if after.sum() < 16:
+        raise ValueError("no records after the heating")
+    ramp = t <= T
+    osc = Jp - period_mean(t, Jp, om)
+    return dict(
+        omega_change=float(om[after].mean() / om[0] - 1.0),
+        E_os_change=float(e[after].mean() / e[0] - 1.0),
+        J_net=float(J[after].mean() / J[0] - 1.0),
+        J_pi_net=float(Jp[after].mean() / Jp[0] - 1.0),
+        J_net_predicted=float(pe[after].mean() / pe[0] - 1.0),
+        J_max_dev=float(np.max(np.abs(J[ramp] / J[0] - 1.0))),
+        J_pi_max_dev=float(np.max(np.abs(Jp[ramp] / Jp[0] - 1.0))),
+        J_pi_after_spread=float(np.ptp(Jp[after]) / Jp[0]),
+        J_pi_osc_max=float(np.max(np.abs(osc[ramp])) / Jp[0]),
+        z_eq_initial=float(z[0]), z_eq_final=float(z[after].mean()))
+
+
+def period_mean(t, x, omega):
+    """x averaged over one local oscillation period 2π/ω(t), centred (the slow part of x; the
+    edges use what the record holds)."""
+    t = np.asarray(t)
+    c = np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) * np.diff(t))])
+    half = np.pi / np.asarray(omega)
+    lo = np.clip(t - half, t[0], t[-1])
+    hi = np.clip(t + half, t[0], t[-1])
+    ci = np.interp(hi, t, c) - np.interp(lo, t, c)
+    return ci / np.maximum(hi - lo, 1e-300)
+
+
+def loglog_slope(x, y):
+    """Least-squares slope of ln y against ln x, with R²."""
+    lx, ly = np.log(np.asarray(x, float)), np.log(np.asarray(y, float))
+    b, a = np.polyfit(lx, ly, 1)
+    res = ly - (a + b * lx)
+    tot = ly - ly.mean()
+    return dict(slope=float(b), r2=float(1.0 - (res @ res) / (tot @ tot)) if tot @ tot > 0
+                else float("nan"))
+
+
+def profile_integral(profile):
+    """∫₀¹ s(τ) dτ of the activation (heating.py): sin² → 1/2, the bump → 0.6035."""
+    u = np.linspace(-1.0, 1.0, 200001)[1:-1]
+    if profile == "sin2":
+        return 0.5
+    return float(np.trapz(np.exp(1.0 - 1.0 / (1.0 - u * u)), u) / 2.0)

@@ -1,0 +1,211 @@
+"""Issue 8: the paper's adiabatic invariants in the HPM model (§3.2.3), small versions of
+scripts/study_ageostrophic.py and scripts/study_eos.py (docs/adiabatic_balance.md).
+In-process runs on PETSc.COMM_WORLD; the long ones run in the serial pass only."""
+import numpy as np
+import pytest
+from conftest import PETSc, load, parallel_only
+
+from hpm_petsc.io.diagnostics import read_diagnostics
+from hpm_petsc.run import run_case
+from hpm_petsc.studies.ageostrophic import heating_response, slowest_period
+from hpm_petsc.studies.eos import probe_response
+
+N_TOP = float(np.sqrt(3.0 / 5.8904))  # buoyancy frequency at the slice's top particle
+T_SMALL = 20.0
+POST = 1.5  # periods of the slowest wave after the heating (the study: 3)
+
+
+def run(case, outdir, comm=None):
+    outdir.mkdir(parents=True, exist_ok=True)
+    s = run_case(case, outdir, comm or PETSc.COMM_WORLD, say=lambda *a: None)
+    PETSc.COMM_WORLD.tompi4py().Barrier()
+    return s, read_diagnostics(outdir / "diagnostics.h5")
+
+
+def heated_slice(outdir, f, dt=0.01, profile="bump", **kw):
+    """cases/geostrophic_heating_small.yaml at f: ΔE_ag over 1.5 periods of the slowest wave
+    (≥ 2 inertial periods for f ≥ 1)."""
+    steps = int(round((T_SMALL + POST * slowest_period(f, N_TOP)) / dt)) + 1
+    case = load("geostrophic_heating_small.yaml", rotation_f0=f, time_dt=dt, time_steps=steps,
+                heating_profile=profile, output_every=max(int(round(0.05 / dt)), 1), **kw)
+    s, d = run(case, outdir)
+    assert s["status"] == "ok"
+    return heating_response(d, T_SMALL, f, POST, N_TOP)
+
+
+@pytest.fixture(scope="module")
+def f_sweep(shared_module_tmp):
+    """f = 1, 2, 4 (serial pass: test_heated_slice_agrees_across_ranks covers the parallel
+    path)."""
+    return {f: heating_response_at(shared_module_tmp, f) for f in (1.0, 2.0, 4.0)}
+
+
+def heating_response_at(tmp, f):
+    return heated_slice(tmp / f"f{f:g}", f)
+
+
+@pytest.mark.serial
+def test_ageostrophic_energy_left_by_a_slow_heating_falls_with_f(f_sweep):
+    """Acceptance 1, small: starting balanced, the E_ag left after a bump heating over T,
+    relative to E_ag's maximum during it, falls steeply as fT grows (the f = 1 → 4 values
+    measured: 2.1e-1, 7.0e-2, 1.4e-3 with the 16² slice and T = 20).  E_ag(0) is round-off:
+    the initial state is the discrete scheme's own balance."""
+    d = {f: r["delta_rel"] for f, r in f_sweep.items()}
+    assert all(r["E_ag_initial"] <= 1e-12 * r["E_ag_max"] for r in f_sweep.values())
+    assert d[1.0] > d[2.0] > d[4.0] > 0
+    assert d[1.0] / d[4.0] >= 30.0  # ≥ 1.5 decades for a 4× change in f
+    assert d[1.0] < 0.5
+
+
+@pytest.mark.serial
+def test_what_remains_oscillates_between_f_and_n(f_sweep):
+    """The dominant frequency of what the heating leaves is an inertia–gravity frequency:
+    between min(f, N) and max(f, N) over the slice (N = √(3g/z), 0.71 … 2.45), not f."""
+    for f, r in f_sweep.items():
+        lo, hi = min(f, N_TOP), max(f, np.sqrt(3.0 / 0.5))
+        assert 0.9 * lo <= r["omega"] <= 1.1 * hi, (f, r["omega"])
+    assert f_sweep[4.0]["omega"] < 0.8 * 4.0  # at f = 4 the waves left are buoyancy-limited
+
+
+@pytest.mark.serial
+def test_ageostrophic_change_is_converged_in_the_time_step(shared_tmp):
+    """Acceptance 1: a point's Δt error (Δt halved) is ≤ 1/10 of its value."""
+    a = heated_slice(shared_tmp / "a", 2.0, dt=0.01)["delta_rel"]
+    b = heated_slice(shared_tmp / "b", 2.0, dt=0.005)["delta_rel"]
+    assert abs(a - b) <= 0.1 * b
+
+
+@pytest.mark.serial
+def test_sin2_activation_leaves_less_than_the_bump_at_moderate_ft(shared_tmp, f_sweep):
+    """The bump's asymptotics (exp(−c√ωT)) beat sin²'s ((ωT)⁻⁴) only at large ωT; at fT = 40
+    the sin² ramp, gentler at its steepest, leaves less."""
+    s = heated_slice(shared_tmp / "s", 2.0, profile="sin2")["delta_rel"]
+    assert s < f_sweep[2.0]["delta_rel"]
+
+
+def column_probe(outdir, T, comm=None, steps_after=20.0, dt=0.02, cells=32):
+    """cases/column_probe_heating.yaml on 32 cells (Δt = 0.02 is stable there): the probe at
+    z = 1 heated alone, the same heat over every T."""
+    q0 = 23.5 / (0.5 * T)
+    case = load("column_probe_heating.yaml", grid_cells=f"[{cells}]", time_dt=dt,
+                heating_period=T, heating_Q0=q0, time_steps=int(round((T + steps_after) / dt)),
+                output_every=50, output_progress="false")
+    s, d = run(case, outdir, comm)
+    assert s["status"] == "ok" and s["max_speed_final"] <= 1e-9  # the column stays at rest
+    return probe_response(d, T), d
+
+
+@pytest.fixture(scope="module")
+def probe_ramps(shared_module_tmp):
+    return {T: column_probe(shared_module_tmp / f"T{T:g}", T)[0] for T in (50.0, 100.0)}
+
+
+@pytest.mark.serial
+def test_eos_over_omega_changes_by_the_exner_ratio(probe_ramps):
+    """Acceptance 2 (what does not hold): heated with θ̇ = Q/π* (3.7), the probe gets more heat
+    at the top of its orbit; E_os/ω then changes by π*(Z_eq,end)/π*(Z_eq,0) − 1 (≈ −6 %)
+    whatever T, while ω changes by 25 %."""
+    r = probe_ramps[100.0]
+    assert r["omega_change"] <= -0.2
+    assert r["J_net"] == pytest.approx(r["J_net_predicted"], rel=0.15)
+    assert r["J_net"] < -0.04
+    assert probe_ramps[50.0]["J_net"] == pytest.approx(r["J_net"], rel=0.35)
+
+
+@pytest.mark.serial
+def test_eos_over_omega_pi_is_the_adiabatic_invariant(probe_ramps):
+    """Acceptance 2: J_π = E_os/(ω π*(Z_eq)) moves by ≤ 1/10 of E_os's own relative change
+    during the ramp, its deviation falls with the ramp length, and it returns to within 1 %
+    after the ramp."""
+    r = probe_ramps[100.0]
+    assert r["J_pi_max_dev"] <= 0.1 * abs(r["E_os_change"])
+    assert abs(r["J_pi_net"]) <= 0.01
+    assert probe_ramps[50.0]["J_pi_max_dev"] >= 1.6 * r["J_pi_max_dev"]
+
+
+def test_probe_energy_is_conserved_in_the_resting_column(shared_tmp):
+    """E_os about the equilibrium (diagnostics/buoyancy.py) of an unheated probe is the exact
+    frozen-field energy: constant to O(Δt²) and ½ω²a² at amplitude a."""
+    case = load("column_probe_heating.yaml", heating_Q0=0.0, time_steps=600,
+                output_every=100, output_progress="false")
+    s, d = run(case, shared_tmp)
+    e = d["probes/E_os"][:, 0]
+    om = d["probes/omega"][:, 0]
+    assert np.ptp(e) <= 1e-3 * e[0]
+    assert e[0] == pytest.approx(0.5 * om[0] ** 2 * 0.03 ** 2, rel=0.05)
+    assert np.ptp(om) <= 1e-9 * om[0]  # the equilibrium does not move
+
+
+@parallel_only
+def test_probe_series_agree_across_ranks(shared_tmp):
+    """The probe diagnostic's Newton runs on the global probe list: the same values at any
+    number of ranks (heated probe, 300 steps)."""
+    def series(comm, sub):
+        case = load("column_probe_heating.yaml", heating_period=10.0, time_steps=300,
+                    output_every=100, output_progress="false",
+                    probes="[{z: 1.0, dz: 0.03}, {z: 2.0, dz: 0.02}]")
+        out = shared_tmp / sub
+        out.mkdir(parents=True, exist_ok=True)
+        run_case(case, out, comm, say=lambda *a: None)
+        PETSc.COMM_WORLD.tompi4py().Barrier()
+        return read_diagnostics(out / "diagnostics.h5")
+    mpi = PETSc.COMM_WORLD.tompi4py()
+    world = series(PETSc.COMM_WORLD, "world")
+    self_ = series(PETSc.COMM_SELF, f"self{mpi.rank}")
+    for k in ("probes/z", "probes/pi_eq"):
+        np.testing.assert_allclose(world[k], self_[k], rtol=1e-12, atol=0)
+    # ω² = θ ∂²_Zπ*: the resting column's own round-off motion (speeds ~1e-13, different at
+    # each rank count) moves the nodal π* by ~1e-12, and ∂²ψ ~ 1/Δz² amplifies that to
+    # 1e-10 … 5e-8 in ω (the probe at z = 2, where ∂²_Zπ* = 6/z⁴ is small)
+    np.testing.assert_allclose(world["probes/omega"], self_["probes/omega"], rtol=1e-6, atol=0)
+    # E_os and δZ are small differences of large values (θπ* ≈ 5 … 40, with the nodal π* off
+    # by ~1e-12 as above): their round-off is absolute, ~3e-11 measured
+    for k in ("probes/E_os", "probes/dz"):
+        np.testing.assert_allclose(world[k], self_[k], rtol=0, atol=2e-10)
+
+
+@pytest.mark.parametrize("splitting", ["midpoint", "strang"])
+def test_probe_only_heating_leaves_the_column_alone(shared_tmp, splitting):
+    """heating.targets: probes heats the massless probes only: every massive θ is unchanged
+    bit for bit, the column stays at rest, and the probe's θ grows by ∫Q dt/π* (π* ≈ 11 at
+    z = 1; within 1 %)."""
+    from hpm_petsc.io.state import read_particles
+    T, q0 = 2.0, 0.5
+    case = load("column_probe_heating.yaml", heating_period=T, heating_Q0=q0,
+                heating_splitting=splitting, time_steps=300, output_every=100,
+                output_progress="false")
+    s, d = run(case, shared_tmp)
+    a = read_particles(shared_tmp / "particles_initial.h5")
+    b = read_particles(shared_tmp / "particles_final.h5")
+    ia, ib = np.argsort(a["gid"]), np.argsort(b["gid"])
+    massive = a["mass"][ia] > 0
+    assert np.array_equal(a["theta"][ia][massive], b["theta"][ib][massive])
+    assert s["max_speed_final"] <= 1e-9
+    dtheta = b["theta"][ib][~massive] - a["theta"][ia][~massive]
+    pi_probe = 10.0 + 1.0 / 1.0 ** 2  # π⁰ at the probe's equilibrium (it barely moves)
+    assert dtheta[0] == pytest.approx(q0 * 0.5 * T / pi_probe, rel=0.01)
+
+
+@parallel_only
+def test_heated_slice_agrees_across_ranks(shared_tmp):
+    """The heated 2.5D slice and its balance series (E_ag, the ag_mode projections) are the
+    same at any number of ranks (300 steps, heating on)."""
+    def series(comm, sub):
+        case = load("geostrophic_heating_small.yaml", heating_period=3.0, time_steps=300,
+                    output_every=50)
+        out = shared_tmp / sub
+        out.mkdir(parents=True, exist_ok=True)
+        run_case(case, out, comm, say=lambda *a: None)
+        PETSc.COMM_WORLD.tompi4py().Barrier()
+        return read_diagnostics(out / "diagnostics.h5")
+    mpi = PETSc.COMM_WORLD.tompi4py()
+    world = series(PETSc.COMM_WORLD, "world")
+    self_ = series(PETSc.COMM_SELF, f"self{mpi.rank}")
+    assert world["ageostrophic_energy"][-1] > 0
+    # E_ag and the modes are squares / sums of u − u_g, small differences of O(0.1) velocities:
+    # their round-off is absolute, on the scale of the largest of them
+    modes = ("ag_mode_u_cos", "ag_mode_u_sin", "ag_mode_v_cos", "ag_mode_v_sin")
+    mode_scale = max(np.max(np.abs(self_[k])) for k in modes)
+    for k, scale in [("ageostrophic_energy", np.max(self_["ageostrophic_energy"])),
+                     ("kinetic", self_["kinetic"][0])] + [(k, mode_scale) for k in modes]:
+        np.testing.assert_allclose(world[k], self_[k], rtol=1e-10, atol=1e-10 * scale)
