@@ -36,14 +36,11 @@ Below f ≈ 0.4 the state is inertially unstable (f(f + ∂v_g/∂x) < 0 near th
 output/study_ageostrophic[_quick].json and .csv, docs/figures/adiabatic_balance.png
 (with --quick: output/study_ageostrophic_quick.png).
 """
-import argparse
 import concurrent.futures
 import csv
 import json
 import os
 import pathlib
-import shutil
-import subprocess
 import sys
 import time
 
@@ -53,6 +50,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from hpm_petsc.studies.ageostrophic import (buoyancy_frequency_column, heating_response,  # noqa
                                             log_fit, slowest_period)
+from hpm_petsc.studies.runs import cached_run, save_figure, study_arguments  # noqa: E402
 
 ENV = dict(os.environ, OMPI_MCA_ess_singleton_isolated="1")
 POST_PERIODS = 3.0
@@ -90,21 +88,13 @@ def options(s):
 def run_one(case, s, outroot, reuse):
     """One run (a subprocess); returns (spec, result dict)."""
     out = outroot / key(s)
-    opts = options(s)
-    stamp = out / "options.json"
     t0 = time.perf_counter()
-    if not (reuse and stamp.exists() and json.loads(stamp.read_text()) == opts
-            and (out / "diagnostics.h5").exists()):
-        if out.exists():
-            shutil.rmtree(out)
-        cmd = [sys.executable, "-m", "hpm_petsc", str(ROOT / case), "-output_dir", str(out),
-               "-output_plots", "false", "-output_field_times", "[]", "-output_progress",
-               "false"] + opts
-        res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=ENV)
-        if res.returncode != 0:
-            msg = (res.stderr.strip().splitlines() or ["?"])[-1]
-            return s, dict(failed=True, exit=res.returncode, message=msg)
-        stamp.write_text(json.dumps(opts))
+    code, msg, _ = cached_run(
+        [sys.executable, "-m", "hpm_petsc", ROOT / case, "-output_plots", "false",
+         "-output_field_times", "[]", "-output_progress", "false"], out, options(s), reuse,
+        ENV, ROOT)
+    if code != 0:
+        return s, dict(failed=True, exit=code, message=msg)
     from hpm_petsc.io.diagnostics import read_diagnostics
     d = read_diagnostics(out / "diagnostics.h5")
     r = heating_response(d, s["T"], s["f"], POST_PERIODS, N_MIN)
@@ -158,11 +148,7 @@ def refined_point(runner, s, refine):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--reuse", action="store_true")
-    ap.add_argument("--jobs", type=int, default=2)
-    args = ap.parse_args(argv)
+    args = study_arguments(__doc__, argv)
     name = "quick" if args.quick else "full"
     cfg = SETS[name]
     suffix = "_quick" if args.quick else ""
@@ -344,9 +330,7 @@ def figure(result, cfg, outroot, path):
     ax[2].set_ylabel("E_ag(t) / max E_ag (bump)")
     ax[2].set_title(f"heating on over [0, {cfg['T']:g}], then off")
     ax[2].legend(fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

@@ -39,8 +39,6 @@ import argparse
 import json
 import os
 import pathlib
-import shutil
-import subprocess
 import sys
 import time
 
@@ -48,6 +46,8 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from hpm_petsc.studies.runs import cached_run  # noqa: E402
+
 ENV = dict(os.environ, OMPI_MCA_ess_singleton_isolated="1")
 CASE = ROOT / "cases" / "beta_plane_drift.yaml"
 N_MODES = 3
@@ -93,28 +93,19 @@ def run(s, outroot, reuse):
     opts = [a for k, v in overrides(s).items() for a in (f"-{k}", v)]
     opts += ["-output_plots", "false", "-output_progress", "false",
              "-output_field_times", "[]"]
-    stamp = out / "options.json"
-    if reuse and stamp.exists() and json.loads(stamp.read_text()) == opts \
-            and (out / "diagnostics.h5").exists():
-        took = out / "elapsed.json"
-        elapsed = json.loads(took.read_text()) if took.exists() else None
-        return out, json.loads((out / "summary.json").read_text()), elapsed, True
-    if out.exists():
-        shutil.rmtree(out)
     if s["unpinned"]:
-        cmd = [sys.executable, str(pathlib.Path(__file__).resolve()), "--unpinned-run",
-               str(CASE), *opts, "-output_dir", str(out)]
+        cmd = [sys.executable, pathlib.Path(__file__).resolve(), "--unpinned-run", CASE]
     else:
-        cmd = [sys.executable, "-m", "hpm_petsc", str(CASE), *opts, "-output_dir", str(out)]
-    t0 = time.perf_counter()
-    res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=ENV)
-    elapsed = time.perf_counter() - t0
-    if res.returncode != 0:
-        raise SystemExit(f"study_beta_drift: run {key(s)} failed (exit {res.returncode}): "
-                         f"{res.stderr.strip()[-800:]}")
-    stamp.write_text(json.dumps(opts))
-    (out / "elapsed.json").write_text(json.dumps(elapsed))
-    return out, json.loads((out / "summary.json").read_text()), elapsed, False
+        cmd = [sys.executable, "-m", "hpm_petsc", CASE]
+    code, msg, elapsed = cached_run(cmd, out, opts, reuse, ENV, ROOT)
+    if code != 0:
+        raise SystemExit(f"study_beta_drift: run {key(s)} failed (exit {code}): {msg}")
+    took = out / "elapsed.json"
+    if elapsed is None:
+        elapsed = json.loads(took.read_text()) if took.exists() else None
+    else:
+        took.write_text(json.dumps(elapsed))
+    return out, json.loads((out / "summary.json").read_text()), elapsed, elapsed is None
 
 
 # -- theory ------------------------------------------------------------------------------------

@@ -2,7 +2,7 @@
 (issue 8, acceptance 2; a study, not a test — docs/adiabatic_balance.md gives the results).
 
 cases/column_probe_heating.yaml: the §3.2.4 column at rest with one massless probe displaced
-by 0.03 from its equilibrium at z = 1, heated alone (heating.targets: probes) with a spatially
+by 0.06 from its equilibrium at z = 1, heated alone (heating.targets: probes) with a spatially
 uniform Q over a ramp of length T; its θ rises 5.6×, its equilibrium from z = 1 to 1.76 and ω
 falls by 25 %.  The heat put in is the same for every T and profile: Q0 = Q_int/(T ∫s), Q_int
 = 23.5 (the case's Q0·T/2 at T = 200).  Per run (hpm_petsc/studies/eos.py):
@@ -10,9 +10,10 @@ falls by 25 %.  The heat put in is the same for every T and profile: Q0 = Q_int/
     E_os change, ω change             over the ramp (means over the records after T)
     J = E_os/ω                         max |J/J0 − 1| during the ramp, net change after
     J_π = E_os/(ω π*(Z_eq))            the same; the invariant of heating θ̇ = Q/π* (eos.py)
+    I_π = I/π*(Z_eq)                   the same with the orbit's action I for E_os/ω
 
 Sweep: T = 200, 400, 800, 1600 with sin² and with the C∞ bump; Δt = 0.01, and 0.005 at
-T = 200 (the Δt error); the amplitude 0.01 and 0.06 at T = 400 (what is not adiabatic: a lag
+T = 200 (the Δt error); the amplitude 0.01 and 0.03 at T = 400 (what is not adiabatic: a lag
 of the orbit behind the moving equilibrium ∝ 1/(aT²), an anharmonic O(a²) offset of the
 invariant); slope of ln max-dev against ln T.  After the ramp the run goes on
 for 50 time units (≈ 10 oscillation periods).
@@ -21,13 +22,10 @@ for 50 time units (≈ 10 oscillation periods).
 --quick: T = 50, 100, 200 with sin² only (≈ 1 min).  Writes output/study_eos[_quick].json,
 docs/figures/adiabatic_eos.png (--quick: output/study_eos_quick.png).
 """
-import argparse
 import concurrent.futures
 import json
 import os
 import pathlib
-import shutil
-import subprocess
 import sys
 import time
 
@@ -36,16 +34,17 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from hpm_petsc.studies.eos import loglog_slope, probe_response, profile_integral  # noqa: E402
+from hpm_petsc.studies.runs import cached_run, save_figure, study_arguments  # noqa: E402
 
 ENV = dict(os.environ, OMPI_MCA_ess_singleton_isolated="1")
 CASE = "cases/column_probe_heating.yaml"
 Q_INT = 23.5  # Q0·∫s dt: θ of the probe 0.5 → 2.8
 AFTER = 50.0
 SETS = {"full": dict(T=(200.0, 400.0, 800.0, 1600.0), profiles=("sin2", "bump"),
-                     dt=0.01, dt_check=200.0, amplitudes=(0.01, 0.06), amplitude_T=400.0),
+                     dt=0.01, dt_check=200.0, amplitudes=(0.01, 0.03), amplitude_T=400.0),
         "quick": dict(T=(50.0, 100.0, 200.0), profiles=("sin2",), dt=0.01, dt_check=None,
                       amplitudes=(), amplitude_T=None)}
-AMPLITUDE = 0.03  # the case's probe dz
+AMPLITUDE = 0.06  # the case's probe dz
 
 
 def key(s):
@@ -64,20 +63,12 @@ def options(s):
 
 def run_one(s, outroot, reuse):
     out = outroot / key(s)
-    opts = options(s)
-    stamp = out / "options.json"
     t0 = time.perf_counter()
-    if not (reuse and stamp.exists() and json.loads(stamp.read_text()) == opts
-            and (out / "diagnostics.h5").exists()):
-        if out.exists():
-            shutil.rmtree(out)
-        cmd = [sys.executable, "-m", "hpm_petsc", str(ROOT / CASE), "-output_dir", str(out),
-               "-output_plots", "false", "-output_progress", "false"] + opts
-        res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=ENV)
-        if res.returncode != 0:
-            raise SystemExit(f"study_eos: {key(s)} failed (exit {res.returncode}): "
-                             f"{(res.stderr.strip().splitlines() or ['?'])[-1]}")
-        stamp.write_text(json.dumps(opts))
+    code, msg, _ = cached_run(
+        [sys.executable, "-m", "hpm_petsc", ROOT / CASE, "-output_plots", "false",
+         "-output_progress", "false"], out, options(s), reuse, ENV, ROOT)
+    if code != 0:
+        raise SystemExit(f"study_eos: {key(s)} failed (exit {code}): {msg}")
     from hpm_petsc.io.diagnostics import read_diagnostics
     r = probe_response(read_diagnostics(out / "diagnostics.h5"), s["T"])
     r.update(seconds=time.perf_counter() - t0)
@@ -85,11 +76,7 @@ def run_one(s, outroot, reuse):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--reuse", action="store_true")
-    ap.add_argument("--jobs", type=int, default=2)
-    args = ap.parse_args(argv)
+    args = study_arguments(__doc__, argv)
     cfg = SETS["quick" if args.quick else "full"]
     suffix = "_quick" if args.quick else ""
     outroot = ROOT / "output" / f"study_eos{suffix}"
@@ -114,7 +101,10 @@ def main(argv=None):
             J_pi_osc_max=loglog_slope([r["T"] for r in sel], [r["J_pi_osc_max"] for r in sel]),
             J_pi_osc_max_long=loglog_slope([r["T"] for r in sel[1:]],
                                            [r["J_pi_osc_max"] for r in sel[1:]]),
-            J_max_dev=loglog_slope([r["T"] for r in sel], [r["J_max_dev"] for r in sel]))
+            J_max_dev=loglog_slope([r["T"] for r in sel], [r["J_max_dev"] for r in sel]),
+            I_pi_max_dev=loglog_slope([r["T"] for r in sel], [r["I_pi_max_dev"] for r in sel]),
+            I_pi_max_dev_long=loglog_slope([r["T"] for r in sel[1:]],
+                                           [r["I_pi_max_dev"] for r in sel[1:]]))
     result["wall_time_s"] = time.perf_counter() - t0
     report(result, cfg)
     out_json = ROOT / "output" / f"study_eos{suffix}.json"
@@ -130,19 +120,22 @@ def main(argv=None):
 def report(result, cfg):
     print(f"\n{'profile':7s} {'dz':>5s} {'T':>6s} {'dt':>6s} {'Δω/ω':>8s} {'ΔE_os/E':>8s} {'J net':>9s} "
           f"{'predicted':>9s} {'J maxdev':>9s} {'J_π maxdev':>10s} {'J_π net':>9s} "
-          f"{'J_π osc':>9s} {'limit':>7s}")
+          f"{'J_π osc':>9s} {'I_π maxdev':>10s} {'I_π net':>9s} {'limit':>7s}")
     for r in result["rows"]:
         print(f"{r['profile']:7s} {r.get('dz', AMPLITUDE):5.3f} {r['T']:6.0f} {r['dt']:6.3f} "
               f"{r['omega_change']:+8.4f} "
               f"{r['E_os_change']:+8.4f} {r['J_net']:+9.5f} {r['J_net_predicted']:+9.5f} "
               f"{r['J_max_dev']:9.3e} {r['J_pi_max_dev']:10.3e} {r['J_pi_net']:+9.2e} "
-              f"{r['J_pi_osc_max']:9.3e} {0.1 * abs(r['E_os_change']):7.4f}")
+              f"{r['J_pi_osc_max']:9.3e} {r['I_pi_max_dev']:10.3e} {r['I_pi_net']:+9.2e} "
+              f"{0.1 * abs(r['E_os_change']):7.4f}")
     for p, f in result["fits"].items():
         print(f"{p}: ln(J_π max dev) vs ln T slope {f['J_pi_max_dev']['slope']:.3f} (R² "
               f"{f['J_pi_max_dev']['r2']:.3f}); its oscillation: slope "
               f"{f['J_pi_osc_max']['slope']:.3f} (R² {f['J_pi_osc_max']['r2']:.3f}), without "
               f"the shortest T {f['J_pi_osc_max_long']['slope']:.3f}; "
-              f"J = E_os/ω: slope {f['J_max_dev']['slope']:.3f}")
+              f"J = E_os/ω: slope {f['J_max_dev']['slope']:.3f}; I_π = I/π*: slope "
+              f"{f['I_pi_max_dev']['slope']:.3f} (R² {f['I_pi_max_dev']['r2']:.3f}), without the "
+              f"shortest T {f['I_pi_max_dev_long']['slope']:.3f}")
 
 
 def figure(result, cfg, outroot, path):
@@ -172,13 +165,14 @@ def figure(result, cfg, outroot, path):
         T = [r["T"] for r in sel]
         ax[1].loglog(T, [r["J_pi_max_dev"] for r in sel], "o-", label=f"max |ΔJ_π|/J_π, {p}")
         ax[1].loglog(T, [r["J_pi_osc_max"] for r in sel], "^-", label=f"its oscillation, {p}")
+        ax[1].loglog(T, [r["I_pi_max_dev"] for r in sel], "D-", label=f"max |ΔI_π|/I_π, {p}")
         ax[1].loglog(T, [abs(r["J_pi_net"]) for r in sel], "s--", label=f"|net ΔJ_π|/J_π, {p}")
     T = np.array(cfg["T"])
     r0 = [r for r in result["rows"] if r["profile"] == p0][0]
     ax[1].loglog(T, r0["J_pi_max_dev"] * T[0] / T, "k:", label="∝ 1/T")
     ax[1].axhline(0.1 * abs(r0["E_os_change"]), color="r", lw=0.8, label="1/10 of |ΔE_os|/E_os")
     ax[1].set_xlabel("ramp length T")
-    ax[1].set_title("J_π = E_os/(ω π*(Z_eq))")
+    ax[1].set_title("J_π = E_os/(ω π*(Z_eq)) and I_π = I/π*(Z_eq)")
     ax[1].legend(fontsize=7)
     for p in cfg["profiles"]:
         sel = [r for r in result["rows"] if r["profile"] == p and r["dt"] == cfg["dt"]
@@ -190,9 +184,7 @@ def figure(result, cfg, outroot, path):
     ax[2].set_xlabel("ramp length T")
     ax[2].set_title("net change of E_os/ω: set by π*, not by T")
     ax[2].legend(fontsize=7)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

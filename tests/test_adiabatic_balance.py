@@ -68,9 +68,9 @@ def test_what_remains_oscillates_between_f_and_n(f_sweep):
 
 
 @pytest.mark.serial
-def test_ageostrophic_change_is_converged_in_the_time_step(shared_tmp):
+def test_ageostrophic_change_is_converged_in_the_time_step(shared_tmp, f_sweep):
     """Acceptance 1: a point's Δt error (Δt halved) is ≤ 1/10 of its value."""
-    a = heated_slice(shared_tmp / "a", 2.0, dt=0.01)["delta_rel"]
+    a = f_sweep[2.0]["delta_rel"]  # Δt = 0.01
     b = heated_slice(shared_tmp / "b", 2.0, dt=0.005)["delta_rel"]
     assert abs(a - b) <= 0.1 * b
 
@@ -114,44 +114,50 @@ def test_eos_over_omega_changes_by_the_exner_ratio(probe_ramps):
 
 @pytest.mark.serial
 def test_eos_over_omega_pi_is_the_adiabatic_invariant(probe_ramps):
-    """Acceptance 2: J_π = E_os/(ω π*(Z_eq)) moves by ≤ 1/10 of E_os's own relative change
-    during the ramp, its deviation falls with the ramp length, and it returns to within 1 %
-    after the ramp."""
+    """Acceptance 2: I_π = I/π*(Z_eq) (I the orbit's action, E_os/ω at small amplitude)
+    moves by ≤ 1/10 of E_os's own relative change during the ramp, its deviation falls with
+    the ramp length, and it returns to within 0.1 % after the ramp.  E_os/(ω π*) does the
+    same but for an offset of the grid (ω at Z_eq against the orbit's mean curvature)."""
     r = probe_ramps[100.0]
+    assert r["I_pi_max_dev"] <= 0.1 * abs(r["E_os_change"])
     assert r["J_pi_max_dev"] <= 0.1 * abs(r["E_os_change"])
-    assert abs(r["J_pi_net"]) <= 0.01
-    assert probe_ramps[50.0]["J_pi_max_dev"] >= 1.6 * r["J_pi_max_dev"]
+    assert abs(r["I_pi_net"]) <= 1e-3
+    assert probe_ramps[50.0]["I_pi_max_dev"] >= 1.6 * r["I_pi_max_dev"]
 
 
 def test_probe_energy_is_conserved_in_the_resting_column(shared_tmp):
     """E_os about the equilibrium (diagnostics/buoyancy.py) of an unheated probe is the exact
     frozen-field energy: constant to O(Δt²) and ½ω²a² at amplitude a."""
     case = load("column_probe_heating.yaml", heating_Q0=0.0, time_steps=600,
-                output_every=100, output_progress="false")
+                output_every=100, output_progress="false", probes="[{z: 1.0, dz: 0.03}]")
     s, d = run(case, shared_tmp)
     e = d["probes/E_os"][:, 0]
     om = d["probes/omega"][:, 0]
     assert np.ptp(e) <= 1e-3 * e[0]
     assert e[0] == pytest.approx(0.5 * om[0] ** 2 * 0.03 ** 2, rel=0.05)
     assert np.ptp(om) <= 1e-9 * om[0]  # the equilibrium does not move
+    # the orbit's action: E/ω at small amplitude (here 1.2e-3 below it, the field's
+    # anharmonicity over ±0.03), and a constant of the motion
+    I = d["probes/action"][:, 0]
+    assert I[0] == pytest.approx(e[0] / om[0], rel=5e-3)
+    assert np.ptp(I) <= 1e-3 * I[0]
+
+
+def world_and_self(tmp, case):
+    """diagnostics.h5 of the case run on COMM_WORLD and on COMM_SELF (every rank its own)."""
+    rank = PETSc.COMM_WORLD.getRank()
+    world = run(case, tmp / "world")[1]
+    self_ = run(case, tmp / f"self{rank}", PETSc.COMM_SELF)[1]
+    return world, self_
 
 
 @parallel_only
 def test_probe_series_agree_across_ranks(shared_tmp):
     """The probe diagnostic's Newton runs on the global probe list: the same values at any
     number of ranks (heated probe, 300 steps)."""
-    def series(comm, sub):
-        case = load("column_probe_heating.yaml", heating_period=10.0, time_steps=300,
-                    output_every=100, output_progress="false",
-                    probes="[{z: 1.0, dz: 0.03}, {z: 2.0, dz: 0.02}]")
-        out = shared_tmp / sub
-        out.mkdir(parents=True, exist_ok=True)
-        run_case(case, out, comm, say=lambda *a: None)
-        PETSc.COMM_WORLD.tompi4py().Barrier()
-        return read_diagnostics(out / "diagnostics.h5")
-    mpi = PETSc.COMM_WORLD.tompi4py()
-    world = series(PETSc.COMM_WORLD, "world")
-    self_ = series(PETSc.COMM_SELF, f"self{mpi.rank}")
+    world, self_ = world_and_self(shared_tmp, load(
+        "column_probe_heating.yaml", heating_period=10.0, time_steps=300, output_every=100,
+        output_progress="false", probes="[{z: 1.0, dz: 0.03}, {z: 2.0, dz: 0.02}]"))
     for k in ("probes/z", "probes/pi_eq"):
         np.testing.assert_allclose(world[k], self_[k], rtol=1e-12, atol=0)
     # ω² = θ ∂²_Zπ*: the resting column's own round-off motion (speeds ~1e-13, different at
@@ -190,17 +196,8 @@ def test_probe_only_heating_leaves_the_column_alone(shared_tmp, splitting):
 def test_heated_slice_agrees_across_ranks(shared_tmp):
     """The heated 2.5D slice and its balance series (E_ag, the ag_mode projections) are the
     same at any number of ranks (300 steps, heating on)."""
-    def series(comm, sub):
-        case = load("geostrophic_heating_small.yaml", heating_period=3.0, time_steps=300,
-                    output_every=50)
-        out = shared_tmp / sub
-        out.mkdir(parents=True, exist_ok=True)
-        run_case(case, out, comm, say=lambda *a: None)
-        PETSc.COMM_WORLD.tompi4py().Barrier()
-        return read_diagnostics(out / "diagnostics.h5")
-    mpi = PETSc.COMM_WORLD.tompi4py()
-    world = series(PETSc.COMM_WORLD, "world")
-    self_ = series(PETSc.COMM_SELF, f"self{mpi.rank}")
+    world, self_ = world_and_self(shared_tmp, load(
+        "geostrophic_heating_small.yaml", heating_period=3.0, time_steps=300, output_every=50))
     assert world["ageostrophic_energy"][-1] > 0
     # E_ag and the modes are squares / sums of u − u_g, small differences of O(0.1) velocities:
     # their round-off is absolute, on the scale of the largest of them

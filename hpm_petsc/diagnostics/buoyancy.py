@@ -15,8 +15,10 @@ field), Ż_eq = (θ̇_k/θ_k) g/ω² with θ̇_k = Q(X_k, t)/π*(X_k) (3.7); wit
 the equilibrium would enter E_os as a cross term 2 w Ż_eq, of relative size 2Ż_eq/(ω δZ).
 E_os/ω is the candidate adiabatic invariant under slow heating (but see docs/
 adiabatic_balance.md: with θ̇ = Q/π* the heating is stronger at the top of the orbit and the
-invariant is E_os/(ω π*(Z_eq)) instead).  Recorded per step: z, E_os, E_os_over_omega, w,
-dz = Z − Z_eq, omega, pi_eq = π*(Z_eq).  The Newton and the gathers run on the global probe list: each point is
+invariant is E_os/(ω π*(Z_eq)) instead).  At finite amplitude E_os/ω is the small-amplitude
+form of the action I = (1/π)∫√(2(E_os − V)) dZ over the orbit in the frozen potential, which
+is computed too (turning points by Newton, Gauss–Chebyshev quadrature).  Recorded per step: z,
+E_os, E_os_over_omega, w, dz = Z − Z_eq, omega, pi_eq = π*(Z_eq), action.  The Newton and the gathers run on the global probe list: each point is
 evaluated by the rank that owns it and summed over ranks, so every rank holds the same values
 and the number of ranks does not change them.
 """
@@ -25,12 +27,14 @@ import numpy as np
 from .base import Diagnostic
 
 NEWTON = 4
+TURNING_NEWTON = 3
+NODES = 16  # Gauss–Chebyshev nodes of the action integral
 
 
 class Probes(Diagnostic):
     """Per-step rows probes/<name> for the names of per_step (ordered by probe index)."""
 
-    per_step = ("z", "E_os", "E_os_over_omega", "w", "dz", "omega", "pi_eq")
+    per_step = ("z", "E_os", "E_os_over_omega", "w", "dz", "omega", "pi_eq", "action")
 
     def __init__(self, run):
         bg = run.background
@@ -83,8 +87,41 @@ class Probes(Diagnostic):
                 zdot = run.heating.rate(X, t) / vz / th * g / w2
             eos = 0.5 * (w - zdot) ** 2 + th * (vz - veq) + g * (X[:, -1] - P[:, -1])
             omega = np.where(w2 > 0, np.sqrt(w2), np.nan)
+            action = self._action(run, P, th, veq, eos, omega, lo + margin, hi - margin)
             return dict(z=X[:, -1].copy(), E_os=eos, E_os_over_omega=eos / omega, w=w,
-                        dz=X[:, -1] - P[:, -1], omega=omega, pi_eq=veq)
+                        dz=X[:, -1] - P[:, -1], omega=omega, pi_eq=veq, action=action)
+
+    def _action(self, run, P, th, veq, E, omega, lo, hi):
+        """The action I = (1/π) ∫ √(2(E − V(Z))) dZ between the turning points of the frozen
+        potential V(Z) = θ[π*(Z) − π*(Z_eq)] + g(Z − Z_eq) (collective; E/ω for a harmonic
+        oscillator).  Turning points by Newton on V = E from Z_eq ± √(2E)/ω, then Gauss–
+        Chebyshev (2nd kind) on [Z−, Z+]: the exact adiabatic invariant of a probe whose θ
+        changes slowly, at any amplitude, where E_os/ω is its small-amplitude form."""
+        n = self.n
+        g = run.case.physics.g
+        pi = run.model.pi_star
+        zeq = P[:, -1]
+        ok = (E > 0) & np.isfinite(omega)
+        amp = np.where(ok, np.sqrt(2.0 * np.maximum(E, 0.0)) / np.where(ok, omega, 1.0), 0.0)
+        Q = np.vstack([P, P])
+        Q[:n, -1] = np.clip(zeq - amp, lo, hi)
+        Q[n:, -1] = np.clip(zeq + amp, lo, hi)
+        th2, veq2, E2 = np.tile(th, 2), np.tile(veq, 2), np.tile(E, 2)
+        for _ in range(TURNING_NEWTON):  # the same count on every rank
+            v = th2 * (self._at(run, "value", pi, Q) - veq2) + g * (Q[:, -1] - np.tile(zeq, 2))
+            dv = th2 * self._at(run, "gradient", pi, Q)[:, -1] + g
+            step = np.where(np.abs(dv) > 0, (v - E2) / dv, 0.0)
+            Q[:, -1] = np.clip(Q[:, -1] - np.nan_to_num(step), lo, hi)
+        zm, zp = Q[:n, -1], Q[n:, -1]
+        k = np.arange(1, NODES + 1)
+        ang = k * np.pi / (NODES + 1)
+        c, h = 0.5 * (zp + zm), 0.5 * (zp - zm)
+        R = np.repeat(P, NODES, axis=0)
+        R[:, -1] = np.clip((c[:, None] + h[:, None] * np.cos(ang)[None, :]).ravel(), lo, hi)
+        vr = (np.repeat(th, NODES) * (self._at(run, "value", pi, R) - np.repeat(veq, NODES))
+              + g * (R[:, -1] - np.repeat(zeq, NODES))).reshape(n, NODES)
+        integrand = np.sqrt(2.0 * np.maximum(E[:, None] - vr, 0.0)) * np.sin(ang)[None, :]
+        return np.where(ok, h / (NODES + 1) * integrand.sum(axis=1), 0.0)
 
     def summary(self, run, probe_series):
         """Measured frequency of each probe next to the frozen-field prediction."""

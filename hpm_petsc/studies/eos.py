@@ -15,6 +15,11 @@ that is invariant, to leading order in the amplitude, for any background; E_os/�
 the factor π*(Z_eq,end)/π*(Z_eq,0) however slow the heating (−6.2 % for z: 1 → 1.76 in the
 paper's π⁰ = 10 + 1/z²).
 
+I_π = I/π*(Z_eq), with I the orbit's action (diagnostics/buoyancy.py), is the same invariant
+without the small-amplitude form: E_os/ω takes ω at the equilibrium, the orbit sees the
+field's curvature over ±a, and on the spline grid the two differ by an amount that depends on
+where Z_eq sits in its cell.
+
 What J_π keeps of the ramp: the first-order adiabatic oscillation (at 2ω, ∝ 1/T: J_pi_osc_max,
 J_π minus its mean over one period), the lag of the orbit behind the moving equilibrium
 (∝ 1/(aT²)) and an anharmonic offset of E_os/ω against the true action (∝ a², independent
@@ -33,11 +38,14 @@ def probe_response(series, T, probe=0):
     z = np.asarray(series["probes/z"])[:, probe] - np.asarray(series["probes/dz"])[:, probe]
     J = e / om
     Jp = J / pe
+    Ip = np.asarray(series["probes/action"])[:, probe] / pe if "probes/action" in series \
+        else np.full_like(Jp, np.nan)
     after = t > T
     if after.sum() < 16:
         raise ValueError("no records after the heating")
     ramp = t <= T
     osc = Jp - period_mean(t, Jp, om)
+    iosc = Ip - period_mean(t, Ip, om)
     return dict(
         omega_change=float(om[after].mean() / om[0] - 1.0),
         E_os_change=float(e[after].mean() / e[0] - 1.0),
@@ -48,6 +56,9 @@ def probe_response(series, T, probe=0):
         J_pi_max_dev=float(np.max(np.abs(Jp[ramp] / Jp[0] - 1.0))),
         J_pi_after_spread=float(np.ptp(Jp[after]) / Jp[0]),
         J_pi_osc_max=float(np.max(np.abs(osc[ramp])) / Jp[0]),
+        I_pi_max_dev=float(np.max(np.abs(Ip[ramp] / Ip[0] - 1.0))),
+        I_pi_net=float(Ip[after].mean() / Ip[0] - 1.0),
+        I_pi_osc_max=float(np.max(np.abs(iosc[ramp])) / Ip[0]),
         z_eq_initial=float(z[0]), z_eq_final=float(z[after].mean()))
 
 
