@@ -145,6 +145,7 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
     ck_every, ck_path = case.output.checkpoint_every, outdir / CHECKPOINT
     probes = run.probes
     probe_names = Probes.per_step if probes else ()
+    probe_every = getattr(case.output, "probes_every", 1)
     diag = DiagnosticsFile(outdir / "diagnostics.h5", run.series_names, comm,
                            probes=probes.n if probes else 0,
                            probe_names=Probes.per_step,
@@ -226,7 +227,7 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
         if fields is not None:
             with timers("output"):
                 fields.maybe_write(t)
-        if probes:
+        if probes and (n + 1) % probe_every == 0:
             probe_series["time"].append(t)
             for k, v in probes.row(run, t).items():
                 probe_series[k].append(v)

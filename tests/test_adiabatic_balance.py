@@ -85,13 +85,15 @@ def test_sin2_activation_leaves_less_than_the_bump_at_moderate_ft(shared_tmp, f_
 
 def column_probe(outdir, T, comm=None, steps_after=20.0, dt=0.02, cells=32):
     """cases/column_probe_heating.yaml on 32 cells (Δt = 0.02 is stable there): the probe at
-    z = 1 heated alone, the same heat over every T."""
+    z = 1 heated alone, the same heat over every T; probes recorded every 5 steps (≈ 40 per
+    oscillation period)."""
     q0 = 23.5 / (0.5 * T)
     case = load("column_probe_heating.yaml", grid_cells=f"[{cells}]", time_dt=dt,
                 heating_period=T, heating_Q0=q0, time_steps=int(round((T + steps_after) / dt)),
-                output_every=50, output_progress="false")
+                output_every=50, output_probes_every=5, output_progress="false")
     s, d = run(case, outdir, comm)
     assert s["status"] == "ok" and s["max_speed_final"] <= 1e-9  # the column stays at rest
+    assert d["probes/time"].shape[0] == case.time.steps // 5 + 1  # output.probes_every
     return probe_response(d, T), d
 
 

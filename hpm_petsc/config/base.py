@@ -24,6 +24,7 @@ class Section(BaseModel):
 class OutputSection(Section):
     dir: str = Field("", description="output directory ('' → output/<case name>)")
     every: PositiveInt = Field(10, description="steps between diagnostics records")
+    probes_every: PositiveInt = Field(1, description="steps between probe records (probes/*)")
     progress: Optional[bool] = Field(
         None, description="progress on rank 0: null = a live line on a terminal, else quiet; "
                           "true = plain lines every 10 % of long runs; false = none")

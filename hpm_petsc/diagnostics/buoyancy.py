@@ -55,43 +55,56 @@ class Probes(Diagnostic):
             buf = run.mpi.allreduce(buf)
         return buf[:, :d], buf[:, d], buf[:, d + 1]
 
-    def _at(self, run, kernel, field, P):
-        """kernel(field, P) for the global points P: each by its owner, summed (collective)."""
-        out = np.zeros(P.shape[0]) if kernel != "gradient" else np.zeros(P.shape)
+    def _at(self, run, kinds, local, P):
+        """{kind: Σ_i π_i K_i(P)} for kinds among value, gradient (∂_Z), second (∂²_Z), at the
+        global points P: each point by the rank that owns it, summed over ranks (collective;
+        local: this rank's ghosted π* array, taken once per row)."""
         mine = run.particles.owners(P) == run.particles.rank
-        model = run.model
-        fn = dict(value=model.interpolate, second=model.second_z,
-                  gradient=model.frozen_field_gradient)[kernel]
-        out[mine] = fn(field, np.ascontiguousarray(P[mine]))
-        return run.mpi.allreduce(out) if run.mpi.size > 1 else out
+        Pm = np.ascontiguousarray(P[mine])
+        kern, args = run.model.kernels, run.grid.kernel_args()
+        out = np.zeros((len(kinds), P.shape[0]))
+        for j, kind in enumerate(kinds):
+            if kind == "gradient":
+                val = np.zeros(Pm.shape)
+                bad = kern.gradient(Pm, local, *args, val)
+                val = val[:, -1]
+            else:
+                val = np.zeros(Pm.shape[0])
+                fn = kern.interpolate if kind == "value" else kern.second_z
+                bad = fn(Pm, local, *args, val)
+            if bad >= 0:  # cannot happen: P is clipped to the grid and each point is owned
+                raise RuntimeError(f"probe diagnostic: point {Pm[bad]} outside this rank's grid")
+            out[j, mine] = val
+        if run.mpi.size > 1:
+            out = run.mpi.allreduce(out)
+        return out
 
     def row(self, run, t=0.0):
         """Collective: arrays (n_probes,) for each per-step name at time t."""
         X, w, th = self._state(run)
-        pi, g = run.model.pi_star, run.case.physics.g
+        g = run.case.physics.g
+        pi = run.grid.to_local(run.model.pi_star).getArray(readonly=True).copy()  # collective
         lo, hi = float(run.grid.lower[-1]), float(run.grid.upper[-1])
         margin = 1e-9 * (hi - lo)
         P = X.copy()
         with np.errstate(divide="ignore", invalid="ignore"):
             for _ in range(NEWTON):  # the same count on every rank
-                dz = self._at(run, "gradient", pi, P)[:, -1]
-                d2 = self._at(run, "second", pi, P)
+                dz, d2 = self._at(run, ("gradient", "second"), pi, P)
                 step = np.where(d2 > 0, (th * dz + g) / (th * d2), 0.0)
                 P[:, -1] = np.clip(P[:, -1] - np.nan_to_num(step), lo + margin, hi - margin)
-            d2 = self._at(run, "second", pi, P)
-            vz = self._at(run, "value", pi, X)
-            veq = self._at(run, "value", pi, P)
+            d2, veq = self._at(run, ("second", "value"), pi, P)
+            vz, = self._at(run, ("value",), pi, X)
             w2 = th * d2
             zdot = 0.0
             if run.heating is not None:
                 zdot = run.heating.rate(X, t) / vz / th * g / w2
             eos = 0.5 * (w - zdot) ** 2 + th * (vz - veq) + g * (X[:, -1] - P[:, -1])
             omega = np.where(w2 > 0, np.sqrt(w2), np.nan)
-            action = self._action(run, P, th, veq, eos, omega, lo + margin, hi - margin)
+            action = self._action(run, pi, P, th, veq, eos, omega, lo + margin, hi - margin)
             return dict(z=X[:, -1].copy(), E_os=eos, E_os_over_omega=eos / omega, w=w,
                         dz=X[:, -1] - P[:, -1], omega=omega, pi_eq=veq, action=action)
 
-    def _action(self, run, P, th, veq, E, omega, lo, hi):
+    def _action(self, run, pi, P, th, veq, E, omega, lo, hi):
         """The action I = (1/π) ∫ √(2(E − V(Z))) dZ between the turning points of the frozen
         potential V(Z) = θ[π*(Z) − π*(Z_eq)] + g(Z − Z_eq) (collective; E/ω for a harmonic
         oscillator).  Turning points by Newton on V = E from Z_eq ± √(2E)/ω, then Gauss–
@@ -99,7 +112,6 @@ class Probes(Diagnostic):
         changes slowly, at any amplitude, where E_os/ω is its small-amplitude form."""
         n = self.n
         g = run.case.physics.g
-        pi = run.model.pi_star
         zeq = P[:, -1]
         ok = (E > 0) & np.isfinite(omega)
         amp = np.where(ok, np.sqrt(2.0 * np.maximum(E, 0.0)) / np.where(ok, omega, 1.0), 0.0)
@@ -108,8 +120,9 @@ class Probes(Diagnostic):
         Q[n:, -1] = np.clip(zeq + amp, lo, hi)
         th2, veq2, E2 = np.tile(th, 2), np.tile(veq, 2), np.tile(E, 2)
         for _ in range(TURNING_NEWTON):  # the same count on every rank
-            v = th2 * (self._at(run, "value", pi, Q) - veq2) + g * (Q[:, -1] - np.tile(zeq, 2))
-            dv = th2 * self._at(run, "gradient", pi, Q)[:, -1] + g
+            val, grad = self._at(run, ("value", "gradient"), pi, Q)
+            v = th2 * (val - veq2) + g * (Q[:, -1] - np.tile(zeq, 2))
+            dv = th2 * grad + g
             step = np.where(np.abs(dv) > 0, (v - E2) / dv, 0.0)
             Q[:, -1] = np.clip(Q[:, -1] - np.nan_to_num(step), lo, hi)
         zm, zp = Q[:n, -1], Q[n:, -1]
@@ -118,7 +131,7 @@ class Probes(Diagnostic):
         c, h = 0.5 * (zp + zm), 0.5 * (zp - zm)
         R = np.repeat(P, NODES, axis=0)
         R[:, -1] = np.clip((c[:, None] + h[:, None] * np.cos(ang)[None, :]).ravel(), lo, hi)
-        vr = (np.repeat(th, NODES) * (self._at(run, "value", pi, R) - np.repeat(veq, NODES))
+        vr = (np.repeat(th, NODES) * (self._at(run, ("value",), pi, R)[0] - np.repeat(veq, NODES))
               + g * (R[:, -1] - np.repeat(zeq, NODES))).reshape(n, NODES)
         integrand = np.sqrt(2.0 * np.maximum(E[:, None] - vr, 0.0)) * np.sin(ang)[None, :]
         return np.where(ok, h / (NODES + 1) * integrand.sum(axis=1), 0.0)
