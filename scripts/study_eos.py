@@ -12,7 +12,8 @@ falls by 25 %.  The heat put in is the same for every T and profile: Q0 = Q_int/
     J_π = E_os/(ω π*(Z_eq))            the same; the invariant of heating θ̇ = Q/π* (eos.py)
     I_π = I/π*(Z_eq)                   the same with the orbit's action I for E_os/ω
 
-Sweep: T = 200, 400, 800, 1600 with sin² and with the C∞ bump; Δt = 0.01, and 0.005 at
+Sweep: T = 200, 400, 800, 1600, 3200 with sin² and with the C∞ bump (probes recorded every
+5 steps, ≈ 70 per oscillation period); Δt = 0.01, and 0.005 at
 T = 200 (the Δt error); the amplitude 0.01 and 0.03 at T = 400 (what is not adiabatic: a lag
 of the orbit behind the moving equilibrium ∝ 1/(aT²), an anharmonic O(a²) offset of the
 invariant); slope of ln max-dev against ln T.  After the ramp the run goes on
@@ -40,7 +41,7 @@ ENV = dict(os.environ, OMPI_MCA_ess_singleton_isolated="1")
 CASE = "cases/column_probe_heating.yaml"
 Q_INT = 23.5  # Q0·∫s dt: θ of the probe 0.5 → 2.8
 AFTER = 50.0
-SETS = {"full": dict(T=(200.0, 400.0, 800.0, 1600.0), profiles=("sin2", "bump"),
+SETS = {"full": dict(T=(200.0, 400.0, 800.0, 1600.0, 3200.0), profiles=("sin2", "bump"),
                      dt=0.01, dt_check=200.0, amplitudes=(0.01, 0.03), amplitude_T=400.0),
         "quick": dict(T=(50.0, 100.0, 200.0), profiles=("sin2",), dt=0.01, dt_check=None,
                       amplitudes=(), amplitude_T=None)}
@@ -57,7 +58,7 @@ def options(s):
     steps = int(round((s["T"] + AFTER) / s["dt"]))
     return ["-heating_profile", s["profile"], "-heating_period", f"{s['T']:g}",
             "-heating_Q0", f"{q0:.17g}", "-time_dt", f"{s['dt']:g}", "-time_steps", str(steps),
-            "-output_every", str(max(steps // 200, 1))] + (
+            "-output_every", str(max(steps // 200, 1)), "-output_probes_every", "5"] + (
                 ["-probes", f"[{{z: 1.0, dz: {s['dz']:g}}}]"] if "dz" in s else [])
 
 
@@ -131,8 +132,8 @@ def report(result, cfg):
     for p, f in result["fits"].items():
         print(f"{p}: ln(J_π max dev) vs ln T slope {f['J_pi_max_dev']['slope']:.3f} (R² "
               f"{f['J_pi_max_dev']['r2']:.3f}); its oscillation: slope "
-              f"{f['J_pi_osc_max']['slope']:.3f} (R² {f['J_pi_osc_max']['r2']:.3f}), without "
-              f"the shortest T {f['J_pi_osc_max_long']['slope']:.3f}; "
+              f"{f['J_pi_osc_max']['slope']:.3f} (R² {f['J_pi_osc_max']['r2']:.3f}), without the "
+              f"shortest T {f['J_pi_osc_max_long']['slope']:.3f}; "
               f"J = E_os/ω: slope {f['J_max_dev']['slope']:.3f}; I_π = I/π*: slope "
               f"{f['I_pi_max_dev']['slope']:.3f} (R² {f['I_pi_max_dev']['r2']:.3f}), without the "
               f"shortest T {f['I_pi_max_dev_long']['slope']:.3f}")
