@@ -277,7 +277,8 @@ def report(result, cfg):
               f"{v['vs_sqrt_omegaT']['r2']:.3f}); {v['decades']:.2f} decades")
     for name in ("T", "ppc", "floor"):
         for r in result["sweeps"].get(name, []):
-            tag = "FAILED" if r.get("failed") else f"ΔE_ag = {r['delta_rel']:.3e} ω = {r['omega']:.4f}"
+            tag = ("FAILED" if r.get("failed")
+                   else f"ΔE_ag = {r['delta_rel']:.3e} ω = {r['omega']:.4f}")
             if name == "T":
                 extra = f"T = {r['T']:g} {r['profile']}"
             elif name == "ppc":

@@ -119,7 +119,8 @@ def main(argv=None):
 
 
 def report(result, cfg):
-    print(f"\n{'profile':7s} {'dz':>5s} {'T':>6s} {'dt':>6s} {'Δω/ω':>8s} {'ΔE_os/E':>8s} {'J net':>9s} "
+    print(f"\n{'profile':7s} {'dz':>5s} {'T':>6s} {'dt':>6s} {'Δω/ω':>8s} {'ΔE_os/E':>8s} "
+          f"{'J net':>9s} "
           f"{'predicted':>9s} {'J maxdev':>9s} {'J_π maxdev':>10s} {'J_π net':>9s} "
           f"{'J_π osc':>9s} {'I_π maxdev':>10s} {'I_π net':>9s} {'limit':>7s}")
     for r in result["rows"]:

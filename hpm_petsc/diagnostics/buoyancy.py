@@ -18,9 +18,10 @@ adiabatic_balance.md: with θ̇ = Q/π* the heating is stronger at the top of th
 invariant is E_os/(ω π*(Z_eq)) instead).  At finite amplitude E_os/ω is the small-amplitude
 form of the action I = (1/π)∫√(2(E_os − V)) dZ over the orbit in the frozen potential, which
 is computed too (turning points by Newton, Gauss–Chebyshev quadrature).  Recorded per step: z,
-E_os, E_os_over_omega, w, dz = Z − Z_eq, omega, pi_eq = π*(Z_eq), action.  The Newton and the gathers run on the global probe list: each point is
-evaluated by the rank that owns it and summed over ranks, so every rank holds the same values
-and the number of ranks does not change them.
+E_os, E_os_over_omega, w, dz = Z − Z_eq, omega, pi_eq = π*(Z_eq), action.  The Newton and
+the gathers run on the global probe list: each point is evaluated by the rank that owns it
+and summed over ranks, so every rank holds the same values and the number of ranks does not
+change them.
 """
 import numpy as np
 

@@ -119,8 +119,8 @@ def qg_vertical_modes(case, n_modes=4, f0=None, layer=None, cells=400, model="co
 
     and w = 0 at the column's edges (θ' = 0 there) is the Robin condition ∂_zψ = (N²/g) ψ.
     (The HPM column floats between the empty cells next to the walls; its projections follow
-    these modes, not the other two: docs/adiabatic_balance.md.)  The modes solve  −(1/ρ0)(ρ0 (f0²/N²) φ')' = λ φ  with that condition (model
-    "compressible"); λ_n is the f0²m²/N² of ω = −βk/(k² + l² + λ_n).  For comparison:
+    these modes, not the other two: docs/adiabatic_balance.md.)  The modes solve
+    −(1/ρ0)(ρ0 (f0²/N²) φ')' = λ φ with that condition (model "compressible"); λ_n is the f0²m²/N² of ω = −βk/(k² + l² + λ_n).  For comparison:
     "pressure"   the same operator with φ' = 0 (ω_π = Dπ/Dt = 0 at the edges: lids on
                  pressure surfaces; it has the barotropic mode φ_0 = 1, λ_0 = 0);
     "boussinesq" d/dz((f0²/N²) dφ/dz) = −λφ, φ' = 0 (the textbook operator, ρ0 = const).
