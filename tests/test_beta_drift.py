@@ -17,17 +17,19 @@ QUIET = dict(output_progress="false", output_plots="false")
 
 @pytest.fixture(scope="module")
 def drift_runs(shared_module_tmp):
-    """Summaries of the β = 0.1 run (3000 steps, the study's T = 60) and the β = 0 control
-    (600 steps: nothing moves, and the speed is measured over t ≥ 3)."""
+    """Summaries of the β = 0.1 run (the study's T = 60, at Δt = 0.04: the study's 0.02 gives
+    the same ratios to 1e-3, 0.978 and 0.759) and the β = 0 control (t = 12: nothing moves,
+    and the speed is measured over t ≥ 3)."""
     out = {}
-    for beta, steps in ((0.1, 3000), (0.0, 600)):
+    for beta, steps in ((0.1, 1500), (0.0, 300)):
         d = shared_module_tmp / f"beta{beta:g}"
         mpi = PETSc.COMM_WORLD.tompi4py()
         if mpi.rank == 0:
             d.mkdir()
         mpi.Barrier()
         out[beta] = run_case(load("beta_plane_drift.yaml", rotation_beta=beta, time_steps=steps,
-                                  **QUIET), d, PETSc.COMM_WORLD, say=lambda *a: None)
+                                  time_dt=0.04, output_every=5, **QUIET), d,
+                             PETSc.COMM_WORLD, say=lambda *a: None)
     return out
 
 
