@@ -165,6 +165,7 @@ def worker(out_path, quick=False):
         say("[np2] pingpong " + ", ".join(f"{r['bytes']} B {r['us']:.2f} us" for r in pp))
 
     # ---------------------------------------------------------------- kernels
+    from bench_kernels import setup as kernel_problem  # the same synthetic problem
     from hpm_petsc.kernels import kernel_set, push
     from hpm_petsc.kernels.particle_mesh import count_outside
     kres = {}
@@ -172,24 +173,11 @@ def worker(out_path, quick=False):
         if quick and npart > 300_000:
             continue
         d = len(cells)
+        X0, q, theta, field, args = kernel_problem(cells, per, npart, seed=rank)
+        lo, inv_h, _, _, per_a, _, gm = args
+        hi = lo + L
         cells_a = np.array(cells, dtype=np.int64)
-        per_a = np.array(per, dtype=np.int64)
-        nnodes = np.where(per_a, cells_a, cells_a + 1).astype(np.int64)
-        lo, hi = np.zeros(d), np.full(d, L)
-        h = np.full(d, L) / cells_a
-        inv_h = 1.0 / h
-        gs = np.zeros(3, dtype=np.int64)
-        gm = np.ones(3, dtype=np.int64)
-        for a in range(d):
-            gs[a] = -2 if per_a[a] else 0
-            gm[a] = nnodes[a] + (4 if per_a[a] else 0)
-        args = (lo, inv_h, 3, nnodes, per_a, gs, gm)
-        rng = np.random.default_rng(rank)
-        X0 = rng.uniform(0.0, L, size=(npart, d))
-        X0[:, -1] = rng.uniform(0.5, L - h[-1], npart)
-        q = rng.uniform(0.5, 2.0, npart)
-        theta = rng.uniform(0.9, 1.1, npart)
-        field = rng.normal(size=int(np.prod(gm)))
+        rng = np.random.default_rng(1000 + rank)
         out = np.zeros(field.size)
         ks = kernel_set(d, 3)
         vmap = np.arange(d, dtype=np.int64)

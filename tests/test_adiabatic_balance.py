@@ -37,11 +37,7 @@ def heated_slice(outdir, f, dt=0.01, profile="bump", **kw):
 def f_sweep(shared_module_tmp):
     """f = 1, 2, 4 (serial pass: test_heated_slice_agrees_across_ranks covers the parallel
     path)."""
-    return {f: heating_response_at(shared_module_tmp, f) for f in (1.0, 2.0, 4.0)}
-
-
-def heating_response_at(tmp, f):
-    return heated_slice(tmp / f"f{f:g}", f)
+    return {f: heated_slice(shared_module_tmp / f"f{f:g}", f) for f in (1.0, 2.0, 4.0)}
 
 
 @pytest.mark.serial

@@ -25,11 +25,10 @@ def column_pi0(X, column):
     return column.pi_offset + 1.0 / (z * z)
 
 
-def vertical_levels(case, grid):
-    """Z_k(0) = z_start + k·spacing·Δz (k ≥ 1) below z_end: the global list of heights."""
-    c = case.column
-    step = c.spacing * grid.h[-1]
-    top = grid.upper[-1]
+def vertical_levels(c, dz, top):
+    """Z_k(0) = z_start + k·spacing·Δz (k ≥ 1) below z_end (c: the case's column section, dz
+    the vertical cell size, top the grid's top): the global list of heights, and the step."""
+    step = c.spacing * dz
     kmax = int(np.floor((top - c.z_start) / step))
     z = c.z_start + step * np.arange(1, kmax + 1)
     return z[z < (c.z_end if c.z_end is not None else top)], step
@@ -51,7 +50,7 @@ def local_lattice(case, grid):
     """This rank's lattice points X (n, d), their global ids, the particle volume and the
     global count of lattice points."""
     c = case.column
-    z, volume = vertical_levels(case, grid)
+    z, volume = vertical_levels(c, grid.h[-1], grid.upper[-1])
     axes, index, sizes = [], [], []
     for a in range(grid.dim - 1):
         n = int(grid.cells[a]) * c.per_cell

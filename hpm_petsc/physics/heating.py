@@ -37,16 +37,17 @@ class ConveyorBelt:
         return float(np.exp(1.0 - 1.0 / (1.0 - u * u)))
 
     def rate(self, X, t):
-        """Q(X_k, t) at positions X (n, d), numpy (diagnostics; the steppers use the kernels)."""
+        """Q(X_k, t) at positions X (n, d) (diagnostics; the distances by heat_exponents, the
+        midpoint heating's kernel, with no drift back)."""
         s = self.profile(t)
+        n, d = X.shape
         if s == 0.0 or self.Q0 == 0.0:
-            return np.zeros(X.shape[0])
-        G = []
-        for c in (self.heat, self.cool):
-            dx = X - c
-            dx = np.where(self.periodic, dx - self.length * np.round(dx / self.length), dx)
-            G.append(np.exp(-np.sum(dx * dx, axis=1) / (2.0 * self.sigma ** 2)))
-        return self.Q0 * s * (G[0] - G[1])
+            return np.zeros(n)
+        G = np.zeros(2 * n)
+        heat_exponents(X, np.zeros((n, d)), np.arange(d, dtype=np.int64), 0.0, self.heat,
+                       self.cool, 1.0 / (2.0 * self.sigma ** 2), self.length, self._iperiodic, G)
+        np.exp(G, out=G)
+        return self.Q0 * s * (G[:n] - G[n:])
 
     def active(self, t):
         return self.Q0 != 0.0 and self.profile(t) != 0.0

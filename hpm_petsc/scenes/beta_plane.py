@@ -75,11 +75,9 @@ class BetaPlane(Scene):
 def fluid_layer(case):
     """(z_bottom, z_top) of the particle column: its lowest and highest lattice heights ± half
     the vertical particle spacing (the fluid's extent; the grid's walls lie beyond it)."""
-    from types import SimpleNamespace
     g = case.grid
-    grid = SimpleNamespace(h=[(g.upper[i] - g.lower[i]) / g.cells[i] for i in range(g.dim)],
-                           upper=g.upper)
-    z, step = vertical_levels(case, grid)
+    dz = (g.upper[-1] - g.lower[-1]) / g.cells[-1]
+    z, step = vertical_levels(case.column, dz, g.upper[-1])
     return float(z[0] - 0.5 * step), float(z[-1] + 0.5 * step)
 
 
