@@ -6,6 +6,9 @@
   walls included;
 - the substep (kernels/midpoint_heat.py) equals its definition θ += Δt Q(X − (Δt/2)V)/P,
   P = 1.5 π_now − 0.5 π_prev, to 1e-13, moves π_now into π_prev, refuses P ≤ 0;
+- its θ update fused into the deposit (kernels.deposit_heated, the Störmer–Verlet step's path)
+  equals the update followed by the deposit of mθ·scale, to 1e-13, walls included, and
+  refuses P ≤ 0 at that particle;
 - the splitting is second order against an independent reference (Richardson extrapolation of
   the exact Strang splitting), with one force evaluation per step.
 """
@@ -76,6 +79,50 @@ def test_gather_gives_pi_star_at_the_particles(dim, which):
     assert ks.accelerations_value(X, P, th, 0.7, *geometry, A2, np.zeros(0),
                                   np.zeros((0, 1)), 0.0, np.zeros(0, dtype=np.int64)) == -1
     assert np.abs(A2 - A0).max() <= 1e-15 * scale
+    grid.destroy()
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_heating_fused_into_the_deposit_equals_update_then_deposit(dim):
+    rng = np.random.default_rng(23 + dim)
+    grid, X, V, vmap, _ = _setup(dim, rng)
+    heating = ConveyorBelt(Section(dim), grid)
+    geometry = grid.kernel_args()
+    size = grid.local.getSize()
+    n = X.shape[0]
+    m, th = rng.uniform(0.5, 1.5, n), rng.uniform(1.0, 2.0, n)
+    now, prev = rng.uniform(1.0, 1.5, n), rng.uniform(1.0, 1.5, n)
+    G = heating.exponents(X, V, vmap, 0.05).copy()
+    amp, scale = heating.amplitude(0.05, 1.3), 0.37
+    # the reference: the substep's update, then the plain deposit of q = mθ·scale
+    th_ref, prev_ref = th.copy(), prev.copy()
+    from hpm_petsc.kernels.midpoint_heat import heat_update
+    assert heat_update(th_ref, G, now, prev_ref, amp) == -1
+    ref = np.zeros(size)
+    assert generic_kernel_set(dim, 3).deposit(X, m * th_ref * scale, *geometry, ref) == -1
+    for ks in (kernel_set(dim, 3), generic_kernel_set(dim, 3)):
+        th1, prev1, out = th.copy(), prev.copy(), np.zeros(size)
+        assert ks.deposit_heated(X, m, th1, scale, G, now, prev1, amp, *geometry, out,
+                                 np.zeros(n)) == -1
+        assert np.abs(th1 - th_ref).max() <= 1e-15 * th_ref.max()
+        assert np.array_equal(prev1, now)
+        assert np.abs(out - ref).max() <= 1e-13 * np.abs(ref).max()
+        # no heating: the deposit of mθ·scale, θ and π_prev untouched
+        th2, prev2, out2 = th.copy(), prev.copy(), np.zeros(size)
+        e = np.zeros(0)
+        assert ks.deposit_heated(X, m, th2, scale, e, e, e, 0.0, *geometry, out2,
+                                 np.zeros(n)) == -1
+        want = np.zeros(size)
+        ks.deposit(X, m * th * scale, *geometry, want)
+        assert np.array_equal(th2, th) and np.array_equal(prev2, prev)
+        assert np.abs(out2 - want).max() <= 1e-13 * np.abs(want).max()
+        # P ≤ 0 at particle 5: refused there, nothing written for it
+        now3 = now.copy()
+        now3[5] = -1.0
+        th3, prev3 = th.copy(), prev.copy()
+        assert ks.deposit_heated(X, m, th3, scale, G, now3, prev3, amp, *geometry,
+                                 np.zeros(size), np.zeros(n)) == 5
+        assert th3[5] == th[5] and prev3[5] == prev[5]
     grid.destroy()
 
 

@@ -464,3 +464,23 @@ def test_periodic_upper_rounding():
         ref = run_all(ks, geo, X_lo, np.ones(2), F, np.ones(2))
         for key in got:
             scale_close(got[key], ref[key], 1e-13)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_fast_kernels_refuse_a_grid_array_smaller_than_the_local_grid(d):
+    """The unrolled kernels index without wraparound checks inside ranges proven against gm;
+    an array shorter than the local grid is refused before any particle is touched."""
+    cells, per = CONFIGS[d][0]
+    geo = Geo(cells, per, 3)
+    rng = np.random.default_rng(5)
+    X = geo.lo + rng.uniform(0.3, 0.7, (50, d)) * (geo.hi - geo.lo)
+    args = (geo.lo, geo.inv_h, 3, geo.nnodes, geo.periodic, geo.gs, geo.gm)
+    short = np.zeros(int(np.prod(geo.gm)) - 1)
+    ks = kernel_set(d, 3)
+    with pytest.raises(ValueError, match="smaller than the local grid"):
+        ks.deposit(X, np.ones(50), *args, short)
+    with pytest.raises(ValueError, match="smaller than the local grid"):
+        ks.interpolate(X, short, *args, np.zeros(50))
+    with pytest.raises(ValueError, match="smaller than the local grid"):
+        ks.accelerations(X, short, np.ones(50), G, *args, np.zeros((50, d)))
+    assert not short.any()

@@ -11,31 +11,37 @@ particle_mesh.py):
     accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A)
                                                              A = −θ Σ field ∇ψ − g e_z
     accelerations_value(..., A, val)        the same, and val = Σ field ψ (same weights)
+    deposit_heated(X, m, θ, scale, G, π_now, π_prev, amp, <geometry>, out, q)
+                                the midpoint heating's θ update, then out += Σ mθ·scale ψ
     interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val)    Σ field ψ
     gradient(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, grad)      Σ field ∇ψ
     second_z(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val)       Σ field ∂²_Z ψ
 
 each returning −1 or the index of the first particle it could not handle (nothing written
-for it).  Cubic splines in 2D and 3D get the unrolled fast paths (cubic2d, cubic3d).
+for it).  Cubic splines in 2D and 3D get the unrolled fast paths (cubic2d, cubic3d);
+the 2D cubic set has a fused deposit_heated, the others compose it (midpoint_heat).
 """
 from collections import namedtuple
 
 from . import cubic2d, cubic3d, particle_mesh
+from .midpoint_heat import composed_deposit_heated
 
 KernelSet = namedtuple("KernelSet", "deposit accelerations interpolate gradient second_z "
-                                    "accelerations_value")
+                                    "accelerations_value deposit_heated")
 
 GENERIC = KernelSet(particle_mesh.deposit, particle_mesh.accelerations,
                     particle_mesh.interpolate, particle_mesh.gather_gradient,
-                    particle_mesh.second_z, particle_mesh.accelerations_value)
+                    particle_mesh.second_z, particle_mesh.accelerations_value,
+                    composed_deposit_heated(particle_mesh.deposit))
 
 _FAST = {
     (2, 3): KernelSet(cubic2d.deposit, cubic2d.accelerations, cubic2d.interpolate,
                       particle_mesh.gather_gradient, particle_mesh.second_z,
-                      cubic2d.accelerations_value),
+                      cubic2d.accelerations_value, cubic2d.deposit_heated),
     (3, 3): KernelSet(cubic3d.deposit, cubic3d.accelerations, cubic3d.interpolate,
                       particle_mesh.gather_gradient, particle_mesh.second_z,
-                      cubic3d.accelerations_value),
+                      cubic3d.accelerations_value,
+                      composed_deposit_heated(cubic3d.deposit)),
 }
 
 

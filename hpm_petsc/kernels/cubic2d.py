@@ -4,8 +4,12 @@ Same contract as particle_mesh.py (same arguments, −1 or the first bad particl
 accepted for a uniform signature and ignored: these kernels are cubic).  A particle whose
 4×4 stencil lies inside the local array without wall folding takes the unrolled path; any
 other (near a wall, or suspect) goes through the generic per-particle code, which folds and
-bounds-checks.  The unrolled loops are compiled with FMA contraction only (never the full
-fastmath, which would assume no NaN/inf and break the checks).
+bounds-checks.  The fast-path test is two float comparisons per direction against a range
+computed once per call (`_fast_range`; false for NaN/inf), and the fast path indexes with
+unsigned integers, which it has proven to lie inside the array: no negative-index wraparound
+code in the inner loops (≈ 1.6× on the deposit, 1.25× on the gather; the same arithmetic).
+The unrolled loops are compiled with FMA contraction only (never the full fastmath, which
+would assume no NaN/inf and break the checks).
 """
 import numba
 import numpy as np
@@ -15,55 +19,93 @@ from .bspline import cubic_weights as _w
 from .particle_mesh import _particle_stencil, _wants_kick
 
 FAST = {"contract", "nsz"}  # FMA contraction; NaN/inf semantics kept
-_BIG = 1e15  # |s| below this: floor(s) is exact and the int conversion cannot overflow
+U = np.uint64  # fast-path indices: unsigned, so no negative-index wraparound code
 
 
 @numba.njit(inline="always", cache=True)
-def _fast_base(s, nn, per, gs, gm):
-    """Local index of the first of 4 nodes, or −1 if the slow path is needed."""
-    if not (s > -_BIG and s < _BIG):  # also NaN / inf
-        return -1
-    j = int(np.floor(s))
-    first = j - 1
-    if per == 0 and (first < 0 or first + 3 > nn - 1 or s > nn - 1):
-        return -1
-    loc = first - gs
-    if loc < 0 or loc + 3 >= gm:
-        return -1
-    return loc
+def _fast_range(nn, per, gs, gm):
+    """[lo, hi): the grid coordinates s whose 4 nodes floor(s) − 1 … floor(s) + 2 lie inside
+    the local array (first local index gs, gm nodes) and, without periodicity, inside the
+    nn nodes with no wall folding.  s in it ⇒ 0 ≤ floor(s) − 1 − gs ≤ gm − 4; a NaN or inf
+    s is never in it (the comparisons are false)."""
+    lo = 1.0 + gs
+    hi = gm + gs - 2.0
+    if per == 0:
+        lo = max(lo, 1.0)
+        hi = min(hi, nn - 2.0)
+    return lo, hi
 
 
 @numba.njit(inline="always", cache=True)
-def _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm):
-    """Grid coordinates of particle k and the fast-path bases (−1: take the slow path)."""
-    sx = (X[k, 0] - lo[0]) * inv_h[0]
-    sz = (X[k, 1] - lo[1]) * inv_h[1]
-    return (sx, sz, _fast_base(sx, nnodes[0], periodic[0], gs[0], gm[0]),
-            _fast_base(sz, nnodes[1], periodic[1], gs[1], gm[1]))
+def _first(s, off):
+    """Local index (unsigned) of the first of the 4 nodes of s, off = 1 + gs (s in range)."""
+    return U(int(np.floor(s)) - off)
+
+
+@numba.njit(inline="always", cache=True)
+def _check_size(arr, gm):
+    if arr.shape[0] < gm[0] * gm[1] * gm[2]:
+        raise ValueError("particle-mesh kernel: grid array smaller than the local grid")
 
 
 @numba.njit(cache=True, fastmath=FAST)
 def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
     """out[i] += Σ_k q_k ψ_i(X_k) (cubic, d = 2)."""
+    e = np.zeros(0)
+    return deposit_heated(X, q, e, 1.0, e, e, e, 0.0, lo, inv_h, order, nnodes, periodic, gs,
+                          gm, out, e)
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order, nnodes,
+                   periodic, gs, gm, out, q):
+    """The midpoint heating's θ update fused into the deposit (one pass over the particles):
+
+        with G of 2n entries:  P = 1.5 π_now − 0.5 π_prev,  θ_k += amp (G_k − G_{n+k})/P,
+                               π_prev ← π_now          (kernels/midpoint_heat.heat_update)
+        then                   out[i] += Σ_k (m_k θ_k)·scale ψ_i(X_k)   (deposit, q = mθ·scale)
+
+    G empty: the deposit of m θ·scale alone; θ empty too: of m itself (`deposit`).  Returns −1
+    or the first bad particle k: P ≤ 0 (nothing written for it) or off the local grid (θ
+    updated, nothing deposited).  q is not used (the composed generic version's buffer).
+    The per-particle work stays in this one loop: a helper taking the arrays, called per
+    particle, costs numba's reference counting on every call (10× here)."""
     n = X.shape[0]
+    _check_size(out, gm)
+    by_theta = theta.shape[0] == n
+    heat = by_theta and G.shape[0] == 2 * n and pi_now.shape[0] == n and pi_prev.shape[0] == n
     nx = gm[0]
+    ax, bx = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
+    az, bz = _fast_range(nnodes[1], periodic[1], gs[1], gm[1])
+    ox, oz, unx = 1 + gs[0], 1 + gs[1], U(nx)
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        sx, sz, bx, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
-        qk = q[k]
-        if bx >= 0 and bz >= 0:
+        qk = mass[k]
+        if by_theta:
+            th = theta[k]
+            if heat:
+                p = 1.5 * pi_now[k] - 0.5 * pi_prev[k]
+                if not p > 0.0:
+                    return k
+                th += amp * (G[k] - G[n + k]) / p
+                theta[k] = th
+                pi_prev[k] = pi_now[k]
+            qk = qk * th * scale
+        sx = (X[k, 0] - lo[0]) * inv_h[0]
+        sz = (X[k, 1] - lo[1]) * inv_h[1]
+        if sx >= ax and sx < bx and sz >= az and sz < bz:
             x0, x1, x2, x3 = _w(sx - np.floor(sx))
             z0, z1, z2, z3 = _w(sz - np.floor(sz))
-            r = bz * nx + bx
+            r = _first(sz, oz) * unx + _first(sx, ox)
             for zw in (z0, z1, z2, z3):
                 c = qk * zw
                 out[r] += c * x0
-                out[r + 1] += c * x1
-                out[r + 2] += c * x2
-                out[r + 3] += c * x3
-                r += nx
+                out[r + U(1)] += c * x1
+                out[r + U(2)] += c * x2
+                out[r + U(3)] += c * x3
+                r += unx
         else:
             if not _particle_stencil(X[k], 2, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
                 return k
@@ -85,33 +127,38 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
     n = X.shape[0]
     want = val.shape[0] == n
     kick = _wants_kick(V, vmap, n, X.shape[1])
+    _check_size(field, gm)
     nx = gm[0]
+    ax, bx = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
+    az, bz = _fast_range(nnodes[1], periodic[1], gs[1], gm[1])
+    ox, oz, unx = 1 + gs[0], 1 + gs[1], U(nx)
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        sx, sz, bx, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
+        sx = (X[k, 0] - lo[0]) * inv_h[0]
+        sz = (X[k, 1] - lo[1]) * inv_h[1]
         gx = 0.0
         gz = 0.0
         v = 0.0
-        if bx >= 0 and bz >= 0:
+        if sx >= ax and sx < bx and sz >= az and sz < bz:
             tx = sx - np.floor(sx)
             tz = sz - np.floor(sz)
             x0, x1, x2, x3 = _w(tx)
             d0, d1, d2, d3 = _dw(tx)
             zw = _w(tz)
             zd = _dw(tz)
-            r = bz * nx + bx
+            r = _first(sz, oz) * unx + _first(sx, ox)
             for b in range(4):
                 f0 = field[r]
-                f1 = field[r + 1]
-                f2 = field[r + 2]
-                f3 = field[r + 3]
+                f1 = field[r + U(1)]
+                f2 = field[r + U(2)]
+                f3 = field[r + U(3)]
                 sw = f0 * x0 + f1 * x1 + f2 * x2 + f3 * x3
                 gx += zw[b] * (f0 * d0 + f1 * d1 + f2 * d2 + f3 * d3)
                 gz += zd[b] * sw
                 v += zw[b] * sw
-                r += nx
+                r += unx
         else:
             if not _particle_stencil(X[k], 2, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
                 return k
@@ -146,21 +193,26 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
 def interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
     """val[k] = Σ_i field_i ψ_i(X_k) (cubic, d = 2)."""
     n = X.shape[0]
+    _check_size(field, gm)
     nx = gm[0]
+    ax, bx = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
+    az, bz = _fast_range(nnodes[1], periodic[1], gs[1], gm[1])
+    ox, oz, unx = 1 + gs[0], 1 + gs[1], U(nx)
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        sx, sz, bx, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
+        sx = (X[k, 0] - lo[0]) * inv_h[0]
+        sz = (X[k, 1] - lo[1]) * inv_h[1]
         v = 0.0
-        if bx >= 0 and bz >= 0:
+        if sx >= ax and sx < bx and sz >= az and sz < bz:
             x0, x1, x2, x3 = _w(sx - np.floor(sx))
             zw = _w(sz - np.floor(sz))
-            r = bz * nx + bx
+            r = _first(sz, oz) * unx + _first(sx, ox)
             for b in range(4):
-                v += zw[b] * (field[r] * x0 + field[r + 1] * x1 + field[r + 2] * x2
-                              + field[r + 3] * x3)
-                r += nx
+                v += zw[b] * (field[r] * x0 + field[r + U(1)] * x1 + field[r + U(2)] * x2
+                              + field[r + U(3)] * x3)
+                r += unx
         else:
             if not _particle_stencil(X[k], 2, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
                 return k

@@ -11,19 +11,17 @@ import numpy as np
 
 from .bspline import cubic_dweights as _dw
 from .bspline import cubic_weights as _w
-from .cubic2d import FAST, _fast_base
+from .cubic2d import FAST, U, _check_size, _fast_range, _first
 from .particle_mesh import _particle_stencil, _wants_kick
 
 
 @numba.njit(inline="always", cache=True)
-def _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm):
-    """Grid coordinates of particle k and the fast-path bases (−1: take the slow path)."""
-    sx = (X[k, 0] - lo[0]) * inv_h[0]
-    sy = (X[k, 1] - lo[1]) * inv_h[1]
-    sz = (X[k, 2] - lo[2]) * inv_h[2]
-    return (sx, sy, sz, _fast_base(sx, nnodes[0], periodic[0], gs[0], gm[0]),
-            _fast_base(sy, nnodes[1], periodic[1], gs[1], gm[1]),
-            _fast_base(sz, nnodes[2], periodic[2], gs[2], gm[2]))
+def _ranges(nnodes, periodic, gs, gm):
+    """The fast ranges of cubic2d._fast_range for x, y, z (6 floats)."""
+    ax, bx = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
+    ay, by = _fast_range(nnodes[1], periodic[1], gs[1], gm[1])
+    az, bz = _fast_range(nnodes[2], periodic[2], gs[2], gm[2])
+    return ax, bx, ay, by, az, bz
 
 
 @numba.njit(cache=True, fastmath=FAST)
@@ -32,27 +30,32 @@ def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
     n = X.shape[0]
     nx = gm[0]
     nxy = gm[0] * gm[1]
+    _check_size(out, gm)
+    ax, bx, ay, by, az, bz = _ranges(nnodes, periodic, gs, gm)
+    ox, oy, oz, unx, unxy = 1 + gs[0], 1 + gs[1], 1 + gs[2], U(nx), U(nxy)
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        sx, sy, sz, bx, by, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
+        sx = (X[k, 0] - lo[0]) * inv_h[0]
+        sy = (X[k, 1] - lo[1]) * inv_h[1]
+        sz = (X[k, 2] - lo[2]) * inv_h[2]
         qk = q[k]
-        if bx >= 0 and by >= 0 and bz >= 0:
+        if sx >= ax and sx < bx and sy >= ay and sy < by and sz >= az and sz < bz:
             x0, x1, x2, x3 = _w(sx - np.floor(sx))
             yw = _w(sy - np.floor(sy))
             zw = _w(sz - np.floor(sz))
-            base = bz * nxy + by * nx + bx
+            base = _first(sz, oz) * unxy + _first(sy, oy) * unx + _first(sx, ox)
             for c in range(4):
                 qc = qk * zw[c]
-                r = base + c * nxy
+                r = base + U(c) * unxy
                 for b in range(4):
                     cb = qc * yw[b]
                     out[r] += cb * x0
-                    out[r + 1] += cb * x1
-                    out[r + 2] += cb * x2
-                    out[r + 3] += cb * x3
-                    r += nx
+                    out[r + U(1)] += cb * x1
+                    out[r + U(2)] += cb * x2
+                    out[r + U(3)] += cb * x3
+                    r += unx
         else:
             if not _particle_stencil(X[k], 3, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
                 return k
@@ -79,16 +82,21 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
     kick = _wants_kick(V, vmap, n, X.shape[1])
     nx = gm[0]
     nxy = gm[0] * gm[1]
+    _check_size(field, gm)
+    ax, bx, ay, by, az, bz = _ranges(nnodes, periodic, gs, gm)
+    ox, oy, oz, unx, unxy = 1 + gs[0], 1 + gs[1], 1 + gs[2], U(nx), U(nxy)
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        sx, sy, sz, bx, by, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
+        sx = (X[k, 0] - lo[0]) * inv_h[0]
+        sy = (X[k, 1] - lo[1]) * inv_h[1]
+        sz = (X[k, 2] - lo[2]) * inv_h[2]
         gx = 0.0
         gy = 0.0
         gz = 0.0
         v = 0.0
-        if bx >= 0 and by >= 0 and bz >= 0:
+        if sx >= ax and sx < bx and sy >= ay and sy < by and sz >= az and sz < bz:
             tx = sx - np.floor(sx)
             ty = sy - np.floor(sy)
             tz = sz - np.floor(sz)
@@ -98,23 +106,23 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
             yd = _dw(ty)
             zw = _w(tz)
             zd = _dw(tz)
-            base = bz * nxy + by * nx + bx
+            base = _first(sz, oz) * unxy + _first(sy, oy) * unx + _first(sx, ox)
             for c in range(4):
-                r = base + c * nxy
+                r = base + U(c) * unxy
                 px = 0.0  # Σ_b ψ_b(y) Σ_a f ∂ψ_a(x)
                 py = 0.0  # Σ_b ∂ψ_b(y) Σ_a f ψ_a(x)
                 pz = 0.0  # Σ_b ψ_b(y) Σ_a f ψ_a(x)
                 for b in range(4):
                     f0 = field[r]
-                    f1 = field[r + 1]
-                    f2 = field[r + 2]
-                    f3 = field[r + 3]
+                    f1 = field[r + U(1)]
+                    f2 = field[r + U(2)]
+                    f3 = field[r + U(3)]
                     sd = f0 * d0 + f1 * d1 + f2 * d2 + f3 * d3
                     sw = f0 * x0 + f1 * x1 + f2 * x2 + f3 * x3
                     px += yw[b] * sd
                     py += yd[b] * sw
                     pz += yw[b] * sw
-                    r += nx
+                    r += unx
                 gx += zw[c] * px
                 gy += zw[c] * py
                 gz += zd[c] * pz
@@ -161,24 +169,29 @@ def interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
     n = X.shape[0]
     nx = gm[0]
     nxy = gm[0] * gm[1]
+    _check_size(field, gm)
+    ax, bx, ay, by, az, bz = _ranges(nnodes, periodic, gs, gm)
+    ox, oy, oz, unx, unxy = 1 + gs[0], 1 + gs[1], 1 + gs[2], U(nx), U(nxy)
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        sx, sy, sz, bx, by, bz = _locate(X, k, lo, inv_h, nnodes, periodic, gs, gm)
+        sx = (X[k, 0] - lo[0]) * inv_h[0]
+        sy = (X[k, 1] - lo[1]) * inv_h[1]
+        sz = (X[k, 2] - lo[2]) * inv_h[2]
         v = 0.0
-        if bx >= 0 and by >= 0 and bz >= 0:
+        if sx >= ax and sx < bx and sy >= ay and sy < by and sz >= az and sz < bz:
             x0, x1, x2, x3 = _w(sx - np.floor(sx))
             yw = _w(sy - np.floor(sy))
             zw = _w(sz - np.floor(sz))
-            base = bz * nxy + by * nx + bx
+            base = _first(sz, oz) * unxy + _first(sy, oy) * unx + _first(sx, ox)
             for c in range(4):
-                r = base + c * nxy
+                r = base + U(c) * unxy
                 p = 0.0
                 for b in range(4):
-                    p += yw[b] * (field[r] * x0 + field[r + 1] * x1 + field[r + 2] * x2
-                                  + field[r + 3] * x3)
-                    r += nx
+                    p += yw[b] * (field[r] * x0 + field[r + U(1)] * x1 + field[r + U(2)] * x2
+                                  + field[r + U(3)] * x3)
+                    r += unx
                 v += zw[c] * p
         else:
             if not _particle_stencil(X[k], 3, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):

@@ -50,3 +50,20 @@ def heat_update(theta, G, pi_now, pi_prev, amp):
         theta[k] += amp * (G[k] - G[n + k]) / p
         pi_prev[k] = pi_now[k]
     return -1
+
+
+def composed_deposit_heated(deposit):
+    """deposit_heated (cubic2d.deposit_heated's contract) composed of heat_update, q = mθ·scale
+    and `deposit`: for the kernel sets without a fused one.  q: a buffer of n entries."""
+    def deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order,
+                       nnodes, periodic, gs, gm, out, q):
+        n = X.shape[0]
+        if G.shape[0] == 2 * n and pi_now.shape[0] == n and pi_prev.shape[0] == n:
+            k = heat_update(theta, G, pi_now, pi_prev, amp)
+            if k >= 0:
+                return k
+        np.multiply(mass, theta, out=q)
+        if scale != 1.0:
+            q *= scale
+        return deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out)
+    return deposit_heated

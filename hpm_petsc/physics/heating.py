@@ -68,11 +68,10 @@ class ConveyorBelt:
         return k
 
 
-    def midpoint(self, theta, X, V, vmap, pi_now, pi_prev, h, t, mass=None):
-        """The midpoint heating of one step (kernels/midpoint_heat.py): θ_k += h Q(X_mid, t)/P
-        with X_mid = X − (h/2)V, P = 1.5 π_now − 0.5 π_prev; π_prev ← π_now.  t is the step's
-        midpoint time.  Returns −1 or the first particle with P ≤ 0.  mass: needed with
-        targets: probes."""
+    def exponents(self, X, V, vmap, h, mass=None):
+        """G_k = exp(−|X_mid − x_heat|²/(2σ²)), G_{n+k} the same for x_cool, at the mid-drift
+        positions X_mid = X − (h/2)V (kernels/midpoint_heat.py; numpy's vectorised exp); zero
+        for the massive particles with targets: probes.  A view of an internal buffer."""
         n = X.shape[0]
         if self._G.shape[0] != 2 * n:
             self._G = np.zeros(2 * n)
@@ -83,7 +82,20 @@ class ConveyorBelt:
             keep = mass > 0
             self._G[:n][keep] = 0.0
             self._G[n:][keep] = 0.0
-        return heat_update(theta, self._G, pi_now, pi_prev, h * self.Q0 * self.profile(t))
+        return self._G
+
+    def amplitude(self, h, t):
+        """h Q0 s(t): the factor of (G_h − G_c)/P in the midpoint update."""
+        return h * self.Q0 * self.profile(t)
+
+    def midpoint(self, theta, X, V, vmap, pi_now, pi_prev, h, t, mass=None):
+        """The midpoint heating of one step (kernels/midpoint_heat.py): θ_k += h Q(X_mid, t)/P
+        with X_mid = X − (h/2)V, P = 1.5 π_now − 0.5 π_prev; π_prev ← π_now.  t is the step's
+        midpoint time.  Returns −1 or the first particle with P ≤ 0.  mass: needed with
+        targets: probes.  (The Störmer–Verlet step fuses the update into the deposit instead:
+        `exponents` here, kernels.deposit_heated there.)"""
+        G = self.exponents(X, V, vmap, h, mass)
+        return heat_update(theta, G, pi_now, pi_prev, self.amplitude(h, t))
 
 
 @numba.njit(cache=True)

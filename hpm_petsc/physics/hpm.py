@@ -24,6 +24,11 @@ class ParticleOffGrid(Exception):
         self.where = where
 
 
+class HeatingFailed(Exception):
+    """The midpoint heating fused into the deposit met a non-positive extrapolated Exner
+    function (message: the value and the position)."""
+
+
 class HPMModel:
     def __init__(self, grid, particles, physics, timers, smoothing=None):
         self.grid = grid
@@ -51,20 +56,35 @@ class HPMModel:
         self.kernels = kernel_set(grid.dim, grid.order)  # unrolled where (d, order) has one
 
     # -- (3.8), (3.11) -------------------------------------------------------------------
-    def deposit_density(self):
-        """µ̃ from the particles (ghost contributions summed across ranks, then smoothed)."""
+    def deposit_density(self, heat=None):
+        """µ̃ from the particles (ghost contributions summed across ranks, then smoothed).
+
+        heat = (G, amp, now, prev): first the midpoint heating's θ update θ_k += amp (G_k −
+        G_{n+k})/(1.5 π_now − 0.5 π_prev), π_prev ← π_now (now, prev: swarm field names), in
+        the same pass as the deposit (kernels.deposit_heated); HeatingFailed if the
+        extrapolated π* is not positive."""
         g = self.grid
         with self.timers("deposit"):
             local = g.local
             local.set(0.0)
-            with self.particles.fields("X", "mass", "theta") as (X, m, th):
+            names = ("X", "mass", "theta") + (tuple(heat[2:]) if heat else ())
+            with self.particles.fields(*names) as arrays:
+                X, m, th = arrays[:3]
                 if self._q.shape[0] != m.shape[0]:
                     self._q = np.zeros(m.shape[0])
-                q = np.multiply(m, th, out=self._q)
-                if self.thermo.rho0T0 != 1.0:
-                    q *= 1.0 / self.thermo.rho0T0
-                bad = self.kernels.deposit(X, q, *g.kernel_args(), local.getArray())
-                off = ParticleOffGrid(bad, X[bad].copy()) if bad >= 0 else None
+                if heat:
+                    G, amp, now, prev = heat[0], heat[1], arrays[3], arrays[4]
+                else:
+                    G, amp, now, prev = self._no_val, 0.0, self._no_val, self._no_val
+                scale = 1.0 / self.thermo.rho0T0 if self.thermo.rho0T0 != 1.0 else 1.0
+                bad = self.kernels.deposit_heated(X, m, th, scale, G, now, prev, amp,
+                                                  *g.kernel_args(), local.getArray(), self._q)
+                off = None
+                if bad >= 0:
+                    p = 1.5 * now[bad] - 0.5 * prev[bad] if heat else 1.0
+                    off = (HeatingFailed(f"non-positive extrapolated Exner function {p} at "
+                                         f"{X[bad]} in the heating") if not p > 0.0 else
+                           ParticleOffGrid(bad, X[bad].copy()))
             g.add_local_to_global(local, self.mu_raw)  # collective: reached on every rank
             self.mu_raw.pointwiseDivide(self.mu_raw, g.gamma)
         if self.smoother:
@@ -100,18 +120,19 @@ class HPMModel:
         return self.pi_star
 
     # -- (3.9) ---------------------------------------------------------------------------
-    def accelerations(self, value_field=None, kick=None):
+    def accelerations(self, value_field=None, kick=None, heat=None):
         """A_k = −θ_k Σ_i π*_i ∇ψ_i(X_k) − g k for the local particles (deposit included);
         with value_field (a swarm scalar field's name) also π*(X_k) into it, from the same
         weights (the midpoint heating of stepping/base.py); with kick = (h, vmap) also
-        V[k, vmap[a]] += h A[k, a] in the same pass (Störmer–Verlet's closing kick).
+        V[k, vmap[a]] += h A[k, a] in the same pass (Störmer–Verlet's closing kick); heat:
+        the midpoint heating fused into the deposit (deposit_density).
 
         Every collective is reached on every rank even when a particle is off the grid; the
-        ParticleOffGrid is raised at the end."""
+        ParticleOffGrid (or HeatingFailed) is raised at the end."""
         off = None
         try:
-            self.deposit_density()
-        except ParticleOffGrid as exc:
+            self.deposit_density(heat)
+        except (ParticleOffGrid, HeatingFailed) as exc:
             off = exc
         self.exner()
         src = self.effective_exner()

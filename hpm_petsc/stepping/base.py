@@ -21,8 +21,10 @@ X_mid = X^{n+1} − (Δt/2) v^{n+1/2} and time t^{n+1/2}: θ_k += Δt Q(X_mid, t
 gathers left, P_k = 1.5 π*^n(X_k^n) − 0.5 π*^{n−1}(X_k^{n−1}) (O(Δt²); π*^{−1} := π*^0).  Each
 error is O(Δt³) per step.  The values come from the acceleration gather (the same weights:
 kernels.accelerations_value) into the swarm fields pi_p and pi_p_prev, which migrate and are
-checkpointed with the particles; the substep itself is kernels/midpoint_heat.py.  θ between
-steps is θ^n (no opened half).
+checkpointed with the particles; the substep is kernels/midpoint_heat.py's exponents, after the
+migration, and its θ update fused into the deposit of the force evaluation at X^{n+1}
+(kernels.deposit_heated: one pass over the particles for both).  θ between steps is θ^n (no
+opened half).
 
 Restarts (io/checkpoint.py) store and restore `state()`: the heating flags `stale` and
 `_opened` and the migration count; a resumed stepper starts with `start(force=False)` (the
@@ -34,7 +36,7 @@ import numpy as np
 from mpi4py import MPI
 
 from ..errors import SimulationError
-from ..physics.hpm import ParticleOffGrid
+from ..physics.hpm import HeatingFailed, ParticleOffGrid
 from ..smoothing import SmoothingFailed
 from ..swarm import OutsideGrid
 
@@ -168,30 +170,30 @@ class Stepper:
             self.migrated += self.particles.migrate()
 
     def midpoint_heat(self, n, t):
-        """H(Δt) of the step from t at the mid-drift positions (after the drift: X = X^{n+1},
-        V = v^{n+1/2}); moves π*^n into pi_p_prev.  No grid work, no collective but the
-        failure agreement."""
-        bad = None
+        """The heating of the midpoint step from t, after the drift and the migration (X =
+        X^{n+1}, V = v^{n+1/2}): the Gaussians at the mid-drift positions, as the `heat`
+        argument of force(), which applies H(Δt) in the deposit's pass (kernels.deposit_heated:
+        θ_k += Δt Q(X_mid, t^{n+1/2})/P, π*^n into pi_p_prev).  None when the heating is off at
+        t^{n+1/2} (then π*^n is moved into pi_p_prev here).  No grid work, no collective."""
         tm = t + 0.5 * self.dt
         with self.timers("heat"):
-            with self.particles.fields("X", "V", "theta", "mass", *MIDPOINT_FIELDS) as (
-                    X, V, th, m, now, prev):
-                if self.heating.active(tm):
-                    k = self.heating.midpoint(th, X, V, self.vmap, now, prev, self.dt, tm, m)
-                    if k >= 0:
-                        bad = (f"non-positive extrapolated Exner function "
-                               f"{1.5 * now[k] - 0.5 * prev[k]} at {X[k]} in the heating")
-                else:
+            if not self.heating.active(tm):
+                with self.particles.fields(*MIDPOINT_FIELDS) as (now, prev):
                     prev[...] = now
-        self.agree(bad, n + 1, t + self.dt)
+                return None
+            with self.particles.fields("X", "V", "mass") as (X, V, m):
+                G = self.heating.exponents(X, V, self.vmap, self.dt, m)
+        return (G, self.heating.amplitude(self.dt, tm)) + MIDPOINT_FIELDS
 
-    def force(self, n, t, kick=None):
+    def force(self, n, t, kick=None, heat=None):
         """model.accelerations() with every failure agreed on by all ranks (and π* at the
         particles into pi_p for the midpoint heating; kick = (h, vmap): the closing kick in
-        the same pass)."""
+        the same pass; heat: midpoint_heat's, applied in the deposit's pass)."""
         bad, cause = None, self.cause
         try:
-            self.model.accelerations(MIDPOINT_FIELDS[0] if self.midpoint else None, kick)
+            self.model.accelerations(MIDPOINT_FIELDS[0] if self.midpoint else None, kick, heat)
+        except HeatingFailed as exc:
+            bad = str(exc)
         except (ParticleOffGrid, OutsideGrid) as exc:
             bad = f"particle {getattr(exc, 'where', '')} outside this rank's grid"
         except SmoothingFailed as exc:  # not RuntimeError: that would catch PETSc.Error too

@@ -8,7 +8,7 @@ Symplectic and time-reversible, so the modified energy of physics/hpm.py is cons
 O(Δt²) with no drift.  With rotation the drift is the Coriolis drift of stepping/rotation.py
 (still one force evaluation, symmetric, symplectic for the magnetic two-form); without it the
 kick and drift are one fused pass.  The midpoint heating (stepping/base.py) acts after the
-drift, before the force evaluation at X^{n+1}.
+drift and the migration, in the deposit's pass of the force evaluation at X^{n+1}.
 """
 import numpy as np
 
@@ -55,7 +55,7 @@ class StormerVerlet(Stepper):
         self.agree(bad, n + 1, t + self.dt)
         if self.tracked:
             self.rotation.baroclinic_theta(self.particles)
-        if self.midpoint:
-            self.midpoint_heat(n, t)
         self.migrate()
-        self.force(n + 1, t + self.dt, kick=(half, self.vmap))  # the closing kick fused in
+        heat = self.midpoint_heat(n, t) if self.midpoint else None
+        # the midpoint heating in the deposit's pass, the closing kick in the gather's
+        self.force(n + 1, t + self.dt, kick=(half, self.vmap), heat=heat)
