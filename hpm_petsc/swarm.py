@@ -12,7 +12,7 @@ from contextlib import contextmanager
 import numpy as np
 from petsc4py import PETSc
 
-from .kernels.particle_mesh import count_outside, owner_cells
+from .kernels.particle_mesh import outside_indices, owner_cells
 
 VECTOR_FIELDS = ("X", "V", "A")   # position, velocity, acceleration (d components; V has
                                   # vdim = 3 in a 2.5D slice)
@@ -49,6 +49,7 @@ class Particles:
         self.swarm = sw
         self.rank = grid.comm.getRank()
         self._cell = np.zeros((0, self.dim), dtype=np.int64)
+        self._outside = np.zeros(0, dtype=np.int64)  # migrate's index buffer
 
     # -- field access --------------------------------------------------------------------
     @contextmanager
@@ -100,29 +101,37 @@ class Particles:
     def migrate(self):
         """Send every particle to the rank that owns its cell.  Returns how many were outside
         their rank's cells.  Collective; every rank takes the same path (allreduce decisions);
-        a particle off the grid raises OutsideGrid on every rank."""
+        a particle off the grid raises OutsideGrid on every rank.
+
+        One compiled pass finds the particles outside this rank's cells; only they get an owner
+        computed (the others keep this rank in DMSwarm_rank), so a step in which a handful of
+        particles cross costs one pass over X, not three."""
         comm = self.grid.comm
         if comm.getSize() == 1:
             return 0
         g = self.grid
         mpi = comm.tompi4py()
         with self.fields("X") as X:
-            outside = count_outside(X, g.lower, g.inv_h, g.cells, g.periodic, g.cell_first,
-                                    g.cell_last)  # cheap test first
-        total = mpi.allreduce(outside)
+            if self._outside.shape[0] < X.shape[0]:
+                self._outside = np.zeros(X.shape[0], dtype=np.int64)
+            c = outside_indices(X, g.lower, g.inv_h, g.cells, g.periodic, g.cell_first,
+                                g.cell_last, self._outside)
+            which = self._outside[:c].copy()
+            leaving = X[which]
+        total = mpi.allreduce(c)
         if total == 0:
             return 0
         bad = -1
-        with self.fields("X") as X:
-            try:
-                dest = self.owners(X)
-            except OutsideGrid as exc:
-                bad = exc.index
+        try:
+            dest = self.owners(leaving)
+        except OutsideGrid as exc:
+            bad = int(which[exc.index])
         if mpi.allreduce(1 if bad >= 0 else 0):
             raise OutsideGrid(bad)
         r = self.swarm.getField("DMSwarm_rank")
         try:
-            r[:] = dest
+            r[:] = self.rank
+            r[which] = dest
         finally:
             self.swarm.restoreField("DMSwarm_rank")
         self.swarm.migrate(remove_sent_points=True)

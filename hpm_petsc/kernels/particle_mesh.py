@@ -332,16 +332,24 @@ def drift(X, V, dt, lo, hi, periodic):
 
 
 @numba.njit(cache=True)
-def count_outside(X, lo, inv_h, cells, periodic, first, last):
-    """Number of particles whose cell (computed exactly as in owner_cells) is not in this
-    rank's cell range [first, last) in every direction."""
+def outside_indices(X, lo, inv_h, cells, periodic, first, last, idx):
+    """The particles whose cell (computed exactly as in owner_cells) is not in this rank's cell
+    range [first, last) in every direction: their number, and their indices in idx[:count]
+    (when idx has room; it must have X.shape[0] entries for all of them).
+
+    A coordinate with first ≤ s < last is inside without more work (floor(s) is then in the
+    range and needs neither wrap nor clamp); any other takes owner_cells' exact path."""
     n, d = X.shape
+    room = idx.shape[0] >= n
     c = 0
     for k in range(n):
+        out = False
         for a in range(d):
             s = (X[k, a] - lo[a]) * inv_h[a]
+            if s >= first[a] and s < last[a]:
+                continue
             if not np.isfinite(s):
-                c += 1
+                out = True
                 break
             j = int(np.floor(s))
             if periodic[a]:
@@ -349,9 +357,21 @@ def count_outside(X, lo, inv_h, cells, periodic, first, last):
             elif j >= cells[a]:
                 j = cells[a] - 1
             if j < first[a] or j >= last[a]:
-                c += 1
+                out = True
                 break
+        if out:
+            if room:
+                idx[c] = k
+            c += 1
     return c
+
+
+@numba.njit(cache=True)
+def count_outside(X, lo, inv_h, cells, periodic, first, last):
+    """Number of particles whose cell (computed exactly as in owner_cells) is not in this
+    rank's cell range [first, last) in every direction (outside_indices without the list)."""
+    return outside_indices(X, lo, inv_h, cells, periodic, first, last,
+                           np.zeros(0, dtype=np.int64))
 
 
 @numba.njit(cache=True)
