@@ -2,7 +2,9 @@
 in-process runs use PETSc.COMM_WORLD, so the same test checks serial and parallel code paths;
 tests marked `serial` spawn processes themselves (or are long and need running once) and run
 only in the serial pass; `parallel_only` tests compare COMM_WORLD with COMM_SELF and run only
-in the mpiexec passes.  cli_in_process runs the command line in this process (no interpreter
+in the mpiexec passes.  Heavy in-process physics checks are marked `mpi_passes` (they run in
+the mpiexec -n 2 and -n 3 passes, not the serial one) or `once_at_two` (long runs needed once:
+the -n 2 pass only), which keeps the serial pass short without dropping an assertion.  cli_in_process runs the command line in this process (no interpreter
 start-up: most CLI checks use it), run_cli in a fresh one."""
 import contextlib
 import io
@@ -29,11 +31,18 @@ CASES = ROOT / "cases"
 
 
 def pytest_collection_modifyitems(config, items):
-    if PETSc.COMM_WORLD.getSize() > 1:
-        skip = pytest.mark.skip(reason="spawns its own processes: serial pass only")
-        for item in items:
-            if "serial" in item.keywords:
-                item.add_marker(skip)
+    size = PETSc.COMM_WORLD.getSize()
+    skips = {
+        "serial": (size > 1, "spawns its own processes: serial pass only"),
+        "mpi_passes": (size == 1, "heavy in-process check: run in the mpiexec passes of "
+                                  "scripts/test"),
+        "once_at_two": (size != 2, "long in-process run needed once: the mpiexec -n 2 pass "
+                                   "of scripts/test"),
+    }
+    for item in items:
+        for name, (skip, why) in skips.items():
+            if skip and name in item.keywords:
+                item.add_marker(pytest.mark.skip(reason=why))
 
 
 @pytest.fixture

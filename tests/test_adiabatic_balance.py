@@ -35,12 +35,12 @@ def heated_slice(outdir, f, dt=0.01, profile="bump", **kw):
 
 @pytest.fixture(scope="module")
 def f_sweep(shared_module_tmp):
-    """f = 1, 2, 4 (serial pass: test_heated_slice_agrees_across_ranks covers the parallel
-    path)."""
+    """f = 1, 2, 4, run at 2 ranks (the mpiexec -n 2 pass; test_heated_slice_agrees_across_ranks
+    checks the parallel path against one rank)."""
     return {f: heated_slice(shared_module_tmp / f"f{f:g}", f) for f in (1.0, 2.0, 4.0)}
 
 
-@pytest.mark.serial
+@pytest.mark.once_at_two  # was serial: once, at 2 ranks
 def test_ageostrophic_energy_left_by_a_slow_heating_falls_with_f(f_sweep):
     """Acceptance 1, small: starting balanced, the E_ag left after a bump heating over T,
     relative to E_ag's maximum during it, falls steeply as fT grows (the f = 1 → 4 values
@@ -53,7 +53,7 @@ def test_ageostrophic_energy_left_by_a_slow_heating_falls_with_f(f_sweep):
     assert d[1.0] < 0.5
 
 
-@pytest.mark.serial
+@pytest.mark.once_at_two  # was serial: once, at 2 ranks
 def test_what_remains_oscillates_between_f_and_n(f_sweep):
     """The dominant frequency of what the heating leaves is an inertia–gravity frequency:
     between min(f, N) and max(f, N) over the slice (N = √(3g/z), 0.71 … 2.45), not f."""
@@ -63,7 +63,7 @@ def test_what_remains_oscillates_between_f_and_n(f_sweep):
     assert f_sweep[4.0]["omega"] < 0.8 * 4.0  # at f = 4 the waves left are buoyancy-limited
 
 
-@pytest.mark.serial
+@pytest.mark.once_at_two  # was serial: once, at 2 ranks
 def test_ageostrophic_change_is_converged_in_the_time_step(shared_tmp, f_sweep):
     """Acceptance 1: a point's Δt error (Δt halved) is ≤ 1/10 of its value."""
     a = f_sweep[2.0]["delta_rel"]  # Δt = 0.01
@@ -71,7 +71,7 @@ def test_ageostrophic_change_is_converged_in_the_time_step(shared_tmp, f_sweep):
     assert abs(a - b) <= 0.1 * b
 
 
-@pytest.mark.serial
+@pytest.mark.once_at_two  # was serial: once, at 2 ranks
 def test_sin2_activation_leaves_less_than_the_bump_at_moderate_ft(shared_tmp, f_sweep):
     """The bump's asymptotics (exp(−c√ωT)) beat sin²'s ((ωT)⁻⁴) only at large ωT; at fT = 40
     the sin² ramp, gentler at its steepest, leaves less."""
@@ -98,7 +98,7 @@ def probe_ramps(shared_module_tmp):
     return {T: column_probe(shared_module_tmp / f"T{T:g}", T)[0] for T in (50.0, 100.0)}
 
 
-@pytest.mark.serial
+@pytest.mark.once_at_two  # was serial: once, at 2 ranks
 def test_eos_over_omega_changes_by_the_exner_ratio(probe_ramps):
     """Acceptance 2 (what does not hold): heated with θ̇ = Q/π* (3.7), the probe gets more heat
     at the top of its orbit; E_os/ω then changes by π*(Z_eq,end)/π*(Z_eq,0) − 1 (≈ −6 %)
@@ -110,7 +110,7 @@ def test_eos_over_omega_changes_by_the_exner_ratio(probe_ramps):
     assert probe_ramps[50.0]["J_net"] == pytest.approx(r["J_net"], rel=0.35)
 
 
-@pytest.mark.serial
+@pytest.mark.once_at_two  # was serial: once, at 2 ranks
 def test_eos_over_omega_pi_is_the_adiabatic_invariant(probe_ramps):
     """Acceptance 2: I_π = I/π*(Z_eq) (I the orbit's action, E_os/ω at small amplitude)
     moves by ≤ 1/10 of E_os's own relative change during the ramp, its deviation falls with

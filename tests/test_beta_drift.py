@@ -62,6 +62,7 @@ def test_qg_vertical_modes():
     assert qg_phase_speed(0.1, 1.0, 0.5, 0.0) == pytest.approx(-0.08)
 
 
+@pytest.mark.mpi_passes
 def test_anomaly_drifts_west_at_the_qg_speed(drift_runs):
     """Acceptance 3 at 8×8×16, α = 0.7854 (scripts/study_beta_drift.py --quick): the
     projections on the two lowest QG vertical modes (68 % of the anomaly's energy in the

@@ -14,6 +14,7 @@ def run(case, outdir, comm=None):
     return run_column(case, outdir, comm or PETSc.COMM_WORLD, say=lambda *a: None)
 
 
+@pytest.mark.mpi_passes
 def test_column_stays_at_rest(shared_tmp):
     """Acceptance 1: max |w| ≤ 1e-9 after 10⁴ steps of Δt = 0.01 (round-off only)."""
     case = load("hydrostatic_column.yaml", time_steps=10000, time_dt=0.01, output_every=1000,
@@ -44,6 +45,7 @@ def probe_run(shared_module_tmp):
     return s, read_diagnostics(shared_module_tmp / "diagnostics.h5")
 
 
+@pytest.mark.mpi_passes
 @pytest.mark.parametrize("i", range(len(Z0)), ids=[f"z0={z}" for z in Z0])
 def test_massless_probe_oscillates_at_buoyancy_frequency(probe_run, i):
     """Acceptance 2: a massless particle displaced by 1e-4 oscillates at the frozen-field
@@ -70,6 +72,7 @@ def energy_error(shared_tmp, dt, t_end, **kw):
     return s, d["time"], (d["total"] - d["total"][0]) / s["energy_scale"]
 
 
+@pytest.mark.mpi_passes
 def test_modified_energy_second_order_no_drift(shared_tmp):
     """Acceptance 3: with all particles perturbed, Störmer–Verlet conserves the modified energy
     with no drift over 10⁴ steps; the error (relative to the perturbation's energy) falls

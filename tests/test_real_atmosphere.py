@@ -23,6 +23,7 @@ def run(case, outdir):
 MODES = [(1, 1), (2, 1), (4, 1), (1, 2), (2, 2)]
 
 
+@pytest.mark.mpi_passes
 @pytest.mark.parametrize("kx,n", MODES)
 def test_inertia_gravity_mode_frequency(shared_tmp, kx, n):
     """Acceptance 3: at α = 0 the measured frequency of gravity mode (k, n) of a uniform-N
@@ -42,6 +43,7 @@ def test_inertia_gravity_mode_frequency(shared_tmp, kx, n):
     assert abs(s["omega_ratio"] - 1.0) <= 0.01
 
 
+@pytest.mark.mpi_passes
 @pytest.mark.parametrize("mu", [1.6061, 3.2])
 def test_eady_growth_rate(shared_tmp, mu):
     """Acceptance 4 (small slice, 6 days, α_h = max(2Δx, 150 km)).  The fastest Eady mode
@@ -69,6 +71,7 @@ def test_eady_growth_rate(shared_tmp, mu):
         assert s["growth_rate_measured"] < 0.5 * s["growth_rate_max"]
 
 
+@pytest.mark.mpi_passes
 def test_gravity_wave_against_baldauf_brdar(shared_tmp):
     """Acceptance 2 and 6 (small variant): the channel at Δx = Δz = 1 km (α = 500 m, α_h =
     1.5 km, U = 20 m/s, t = 3000 s) against the exact linear solution; summary.json holds

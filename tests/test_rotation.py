@@ -26,6 +26,7 @@ REST = {  # name: case, overrides, steps (T = 30 in 2.5D at the case's Δt, 60 i
 }
 
 
+@pytest.mark.mpi_passes
 @pytest.mark.parametrize("name", sorted(REST))
 def test_rest_with_rotation_stays_at_rest(shared_tmp, name):
     """Acceptance 1: the resting balanced state with f ≠ 0: max speed ≤ 1e-9 over T = 30 (2.5D,
@@ -79,6 +80,7 @@ def test_balance_with_the_continuous_f_is_not_steady(shared_tmp):
         r.destroy()
 
 
+@pytest.mark.mpi_passes
 @pytest.mark.parametrize("f,steps", [(2.0, 1600), (5.0, 650)])
 def test_inertial_oscillation_turns_at_f(shared_tmp, f, steps):
     """Acceptance 2: the mean horizontal velocity of the 3D inertial oscillation turns at f
@@ -116,7 +118,7 @@ ENERGY = {  # Δt: twice the case's (0.01 in 2.5D, 0.02 in 3D); the Δt/2 run is
 }
 
 
-@pytest.mark.serial  # 1500 + 375 steps per configuration: once is enough
+@pytest.mark.once_at_two  # was serial: once, at 2 ranks
 @pytest.mark.parametrize("name", sorted(ENERGY))
 def test_energy_with_rotation_second_order_no_drift(shared_tmp, name):
     """Acceptance 3: balanced state plus a smooth perturbation, rotation on: the modified

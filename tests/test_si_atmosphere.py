@@ -19,6 +19,7 @@ def run(case, outdir):
     return run_case(case, outdir, PETSc.COMM_WORLD, say=lambda *a: None)
 
 
+@pytest.mark.mpi_passes
 @pytest.mark.parametrize("case_file", ["rest_uniform_N.yaml", "rest_isothermal.yaml"])
 @pytest.mark.parametrize("f0", [1.0e-4, 0.0])
 def test_resting_si_atmosphere_stays_at_rest(shared_tmp, case_file, f0):
@@ -32,6 +33,7 @@ def test_resting_si_atmosphere_stays_at_rest(shared_tmp, case_file, f0):
     assert s["energy_rel_error_max"] <= 1e-13
 
 
+@pytest.mark.mpi_passes
 @pytest.mark.parametrize("f0", [1.0e-4, 0.0])
 def test_mean_wind_stays_uniform(shared_tmp, f0):
     """Acceptance 1: U = 20 m/s over periodic x (the state translates by 60 km): max |w|,

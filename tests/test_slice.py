@@ -18,6 +18,7 @@ def run(case, outdir, comm=None):
     return run_column(case, outdir, comm or PETSc.COMM_WORLD, say=lambda *a: None)
 
 
+@pytest.mark.mpi_passes
 def test_resting_slice_stays_at_rest(shared_tmp):
     """Acceptance 1: Q0 = 0, max speed ≤ 1e-9 over T = 30 (with α = 0.3927 smoothing), in
     1500 steps of Δt = 0.02, twice the case's: the balance is the discrete one at any Δt
