@@ -8,7 +8,7 @@ from contextlib import contextmanager
 
 from petsc4py import PETSc
 
-EVENTS = ("deposit", "smooth", "exner", "gather", "push", "heat", "migrate", "diagnostics",
+EVENTS = ("deposit", "smooth", "exner", "gather", "push", "heat", "migrate", "sort", "diagnostics",
           "output")
 
 

@@ -12,7 +12,7 @@ from contextlib import contextmanager
 import numpy as np
 from petsc4py import PETSc
 
-from .kernels.particle_mesh import outside_indices, owner_cells
+from .kernels.particle_mesh import cell_order, outside_indices, owner_cells
 
 VECTOR_FIELDS = ("X", "V", "A")   # position, velocity, acceleration (d components; V has
                                   # vdim = 3 in a 2.5D slice)
@@ -136,6 +136,30 @@ class Particles:
             self.swarm.restoreField("DMSwarm_rank")
         self.swarm.migrate(remove_sent_points=True)
         return total
+
+    def sort_by_cell(self):
+        """Reorder this rank's particles by cell (kernels.particle_mesh.cell_order, stable), every
+        field alike: the cubic 2D gather then runs cell by cell (cubic2d.accelerations_runs).
+        Local: no communication, no change of any particle's values.  Returns whether the
+        order changed."""
+        n = self.local_size
+        if n < 2:
+            return False
+        g = self.grid
+        order = np.empty(n, dtype=np.int64)
+        with self.fields("X") as X:
+            moved = cell_order(X, g.lower, g.inv_h, g.cells, order)
+        if not moved:
+            return False
+        # every field but DMSwarm_pid (a PetscInt64 that petsc4py 3.18 cannot view; unused)
+        for name in self.vector_fields + self.scalar_fields + (ID_FIELD, "DMSwarm_rank"):
+            arr = self.swarm.getField(name)
+            try:
+                flat = arr.reshape(n, -1)
+                flat[...] = flat[order]
+            finally:
+                self.swarm.restoreField(name)
+        return True
 
     def destroy(self):
         self.swarm.destroy()

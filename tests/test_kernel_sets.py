@@ -484,3 +484,45 @@ def test_fast_kernels_refuse_a_grid_array_smaller_than_the_local_grid(d):
     with pytest.raises(ValueError, match="smaller than the local grid"):
         ks.accelerations(X, short, np.ones(50), G, *args, np.zeros((50, d)))
     assert not short.any()
+
+
+@pytest.mark.parametrize("sort", [False, True])
+@pytest.mark.parametrize("vdim,vmap", [(2, [0, 1]), (3, [0, 2])])
+def test_cell_runs_gather_equals_the_per_particle_gather(sort, vdim, vmap):
+    """cubic2d.accelerations_runs (the kernel set's gather: a cell's 16 field values loaded
+    once for the consecutive particles in that cell, vectorised) gives the per-particle
+    accelerations_value's A, values and kick to an ulp, walls included (those particles take
+    the checked path), on particles in any order and sorted by cell."""
+    cells, per = [12, 9], [1, 0]
+    geo = Geo(cells, per, 3)
+    rng = np.random.default_rng(17)
+    n = 3000
+    X = geo.lo + rng.uniform(0.0, 1.0, (n, 2)) * (geo.hi - geo.lo)
+    X[:200, 1] = geo.lo[1] + rng.uniform(0.0, 1.5, 200) * geo.h[1]   # folded at the floor
+    X[200:400, 1] = geo.hi[1] - rng.uniform(0.0, 1.5, 200) * geo.h[1]  # and the lid
+    if sort:
+        order = np.empty(n, dtype=np.int64)
+        assert particle_mesh.cell_order(X, geo.lo, geo.inv_h, geo.cells, order)
+        X = X[order].copy()
+        key = [tuple(np.floor((x - geo.lo) / geo.h).astype(int))[::-1] for x in X]
+        assert all(a <= b for a, b in zip(key, key[1:]))  # row-major, last direction slowest
+    loc = rng.normal(size=int(np.prod(geo.gm)))
+    theta = rng.uniform(1.0, 2.0, n)
+    vmap = np.array(vmap, dtype=np.int64)
+    V = rng.normal(size=(n, vdim))
+    args = (geo.lo, geo.inv_h, 3, geo.nnodes, geo.periodic, geo.gs, geo.gm)
+    A1, A2, v1, v2, V1, V2 = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n),
+                              V.copy(), V.copy())
+    assert cubic2d.accelerations_runs(X, loc, theta, G, *args, A1, v1, V1, 0.05, vmap) == -1
+    assert cubic2d.accelerations_value(X, loc, theta, G, *args, A2, v2, V2, 0.05, vmap) == -1
+    assert np.abs(A1 - A2).max() <= 2e-15 * np.abs(A2).max()  # FMA contraction: an ulp
+    assert np.abs(v1 - v2).max() <= 2e-15 * np.abs(v2).max()
+    assert np.abs(V1 - V2).max() <= 2e-15 * np.abs(V2).max()
+    assert kernel_set(2, 3).accelerations_value is cubic2d.gather
+    A3 = np.zeros((n, 2))  # no values, no kick
+    assert cubic2d.gather(X, loc, theta, G, *args, A3, np.zeros(0), np.zeros((0, 1)), 0.0,
+                          np.zeros(0, dtype=np.int64)) == -1
+    assert np.array_equal(A3, A1)
+    # an off-grid particle is reported, as by the per-particle kernel
+    X[1500] = geo.hi + 1.0
+    assert cubic2d.accelerations_runs(X, loc, theta, G, *args, A1, v1, V1, 0.05, vmap) == 1500

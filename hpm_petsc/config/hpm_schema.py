@@ -224,6 +224,9 @@ class HeatingSection(Section):
 class IntegratorSection(Section):
     name: Literal["verlet", "heun", "rk4"] = Field(
         "verlet", description="Störmer–Verlet (symplectic) or explicit non-symplectic Heun / RK4")
+    sort_every: NonNegativeInt = Field(
+        50, description="reorder each rank's particles by cell every N steps (0 = never); the "
+        "cubic 2D gather then runs cell by cell, vectorised; no effect on the values")
 
 
 class TimeSection(Section):

@@ -180,6 +180,101 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
             V[k, vmap[1]] += h * a1
     return -1
 
+@numba.njit(cache=True, fastmath=FAST)
+def _run_gather(Xf, theta, field, k0, k1, r, unx, lo0, lo1, ih0, ih1, g, Af, val):
+    """accelerations_value's fast path for the particles k0 … k1 − 1, all in the cell whose
+    4×4 stencil starts at local index r: its 16 field values are loaded once, and the loop
+    over the particles has no indirect access, so LLVM vectorises it (AVX2 here).  Xf, Af:
+    X and A of shape (n, 2) seen flat (constant stride 2); val gets the values."""
+    r1 = r + unx
+    r2 = r1 + unx
+    r3 = r2 + unx
+    f00, f01, f02, f03 = field[r], field[r + U(1)], field[r + U(2)], field[r + U(3)]
+    f10, f11, f12, f13 = field[r1], field[r1 + U(1)], field[r1 + U(2)], field[r1 + U(3)]
+    f20, f21, f22, f23 = field[r2], field[r2 + U(1)], field[r2 + U(2)], field[r2 + U(3)]
+    f30, f31, f32, f33 = field[r3], field[r3 + U(1)], field[r3 + U(2)], field[r3 + U(3)]
+    for j in range(k0, k1):
+        k = U(j)
+        sx = (Xf[U(2) * k] - lo0) * ih0
+        sz = (Xf[U(2) * k + U(1)] - lo1) * ih1
+        tx = sx - np.floor(sx)
+        tz = sz - np.floor(sz)
+        x0, x1, x2, x3 = _w(tx)
+        d0, d1, d2, d3 = _dw(tx)
+        z0, z1, z2, z3 = _w(tz)
+        e0, e1, e2, e3 = _dw(tz)
+        s0 = z0 * f00 + z1 * f10 + z2 * f20 + z3 * f30  # Σ_b ψ_b(z) f_ba
+        s1 = z0 * f01 + z1 * f11 + z2 * f21 + z3 * f31
+        s2 = z0 * f02 + z1 * f12 + z2 * f22 + z3 * f32
+        s3 = z0 * f03 + z1 * f13 + z2 * f23 + z3 * f33
+        t0 = e0 * f00 + e1 * f10 + e2 * f20 + e3 * f30  # Σ_b ∂ψ_b(z) f_ba
+        t1 = e0 * f01 + e1 * f11 + e2 * f21 + e3 * f31
+        t2 = e0 * f02 + e1 * f12 + e2 * f22 + e3 * f32
+        t3 = e0 * f03 + e1 * f13 + e2 * f23 + e3 * f33
+        th = theta[k]
+        Af[U(2) * k] = -th * (d0 * s0 + d1 * s1 + d2 * s2 + d3 * s3) * ih0
+        Af[U(2) * k + U(1)] = -th * (x0 * t0 + x1 * t1 + x2 * t2 + x3 * t3) * ih1 - g
+        val[k] = x0 * s0 + x1 * s1 + x2 * s2 + x3 * s3
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def accelerations_runs(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
+                       val, V, h, vmap):
+    """accelerations_value (same contract and results to an ulp) by runs: consecutive
+    particles in the same cell share its 16 field values and go through the vectorised
+    _run_gather; particles outside the fast ranges take accelerations_value's checked path
+    one by one.  As fast as accelerations_value on unsorted particles, ≈ 2× faster on particles
+    sorted by cell (Particles.sort_by_cell).  X, A: C-contiguous (n, 2) (`gather` checks)."""
+    n = X.shape[0]
+    if X.shape[1] != 2 or A.shape[0] != n or A.shape[1] != 2 or theta.shape[0] < n:
+        raise ValueError("accelerations_runs: X, A must be (n, 2), theta of n")
+    want = val.shape[0] == n
+    kick = _wants_kick(V, vmap, n, 2)
+    _check_size(field, gm)
+    ax, bx = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
+    az, bz = _fast_range(nnodes[1], periodic[1], gs[1], gm[1])
+    ox, oz, unx = 1 + gs[0], 1 + gs[1], U(gm[0])
+    lo0, lo1, ih0, ih1 = lo[0], lo[1], inv_h[0], inv_h[1]
+    Xf = X.reshape(-1)
+    Af = A.reshape(-1)
+    out = val if want else np.empty(n)
+    k = 0
+    while k < n:
+        sx = (X[k, 0] - lo0) * ih0
+        sz = (X[k, 1] - lo1) * ih1
+        if sx >= ax and sx < bx and sz >= az and sz < bz:
+            jx = np.floor(sx)
+            jz = np.floor(sz)
+            e = k + 1
+            while e < n and np.floor((X[e, 0] - lo0) * ih0) == jx and \
+                    np.floor((X[e, 1] - lo1) * ih1) == jz:
+                e += 1
+            _run_gather(Xf, theta, field, k, e, _first(sz, oz) * unx + _first(sx, ox), unx,
+                        lo0, lo1, ih0, ih1, g, Af, out)
+        else:  # near a wall, outside the local array or not finite: one, checked
+            e = k + 1
+            if accelerations_value(X[k:e], field, theta[k:e], g, lo, inv_h, order, nnodes,
+                                   periodic, gs, gm, A[k:e], out[k:e], V[:0], 0.0,
+                                   vmap) >= 0:
+                return k
+        if kick:
+            for j in range(k, e):
+                V[j, vmap[0]] += h * A[j, 0]
+                V[j, vmap[1]] += h * A[j, 1]
+        k = e
+    return -1
+
+
+def gather(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A, val, V, h, vmap):
+    """accelerations_value's entry in the kernel set: accelerations_runs on C-contiguous X and
+    A (the swarm's fields), accelerations_value otherwise."""
+    if X.flags.c_contiguous and A.flags.c_contiguous and X.ndim == 2 and X.shape[1] == 2:
+        return accelerations_runs(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs,
+                                  gm, A, val, V, h, vmap)
+    return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
+                               A, val, V, h, vmap)
+
+
 @numba.njit(cache=True)
 def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A):
     """A_k = −θ_k Σ_i field_i ∇ψ_i(X_k) − g e_z (accelerations_value without the values)."""

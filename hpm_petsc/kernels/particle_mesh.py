@@ -367,6 +367,41 @@ def outside_indices(X, lo, inv_h, cells, periodic, first, last, idx):
 
 
 @numba.njit(cache=True)
+def cell_order(X, lo, inv_h, cells, order):
+    """order = the stable permutation that sorts the particles by cell (row-major, the last
+    direction slowest; a coordinate outside the grid or non-finite counts as the nearest end
+    cell): a counting sort, O(n + cells).  Returns True unless order is the identity."""
+    n, d = X.shape
+    ncell = 1
+    for a in range(d):
+        ncell *= cells[a]
+    key = np.empty(n, dtype=np.int64)
+    count = np.zeros(ncell + 1, dtype=np.int64)
+    for k in range(n):
+        c = 0
+        for a in range(d - 1, -1, -1):
+            s = (X[k, a] - lo[a]) * inv_h[a]
+            j = 0
+            if s >= cells[a] - 1.0:
+                j = cells[a] - 1
+            elif s >= 1.0:
+                j = int(s)
+            c = c * cells[a] + j
+        key[k] = c
+        count[c + 1] += 1
+    for c in range(ncell):
+        count[c + 1] += count[c]
+    moved = False
+    for k in range(n):
+        c = key[k]
+        order[count[c]] = k
+        if count[c] != k:
+            moved = True
+        count[c] += 1
+    return moved
+
+
+@numba.njit(cache=True)
 def count_outside(X, lo, inv_h, cells, periodic, first, last):
     """Number of particles whose cell (computed exactly as in owner_cells) is not in this
     rank's cell range [first, last) in every direction (outside_indices without the list)."""

@@ -32,6 +32,7 @@ def make_stepper(case, model, timers, heating=None, rotation=None):
         stepper = StormerVerlet(model, dt, timers, heating, case.heating.splitting, rotation)
     else:
         stepper = ExplicitRK(name, model, dt, timers, heating)
+    stepper.sort_every = case.integrator.sort_every
     U, shear, _ = case.thermal_wind()
     if (U or shear) and case.smoothing.lengths(case.grid.dim)[0] < 1.5 * case.grid.spacing[0]:
         stepper.cause = DRIFT_CAUSE

@@ -66,6 +66,7 @@ class Stepper:
         self.migrated = 0  # particles sent to another rank, summed over the run
         self.midpoint = splitting == "midpoint" and heating is not None
         self.cause = CFL_CAUSE  # what a numerical blow-up is blamed on (make_stepper)
+        self.sort_every = 0  # Particles.sort_by_cell at the steps n with n % sort_every == 0
 
     def warm_up(self):
         """Load the compiled kernels of the step (so the first step's timing is a step's)."""
@@ -114,7 +115,13 @@ class Stepper:
 
         on_open (last step only): called with the state a run that goes on would have after
         this step (the closing and the next opening half applied as one H(Δt)); then θ is put
-        back and the closing H(Δt/2) alone applied, exactly as without on_open."""
+        back and the closing H(Δt/2) alone applied, exactly as without on_open.
+
+        Every sort_every steps (by step number, so a resumed run sorts where the uninterrupted
+        one did) the particles are first reordered by cell: local, values unchanged."""
+        if self.sort_every and n % self.sort_every == 0:
+            with self.timers("sort"):
+                self.particles.sort_by_cell()
         if self.midpoint:  # the heating is inside advance (midpoint_heat)
             self.advance(n, t)
             if on_open is not None:
