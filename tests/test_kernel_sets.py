@@ -526,3 +526,44 @@ def test_cell_runs_gather_equals_the_per_particle_gather(sort, vdim, vmap):
     # an off-grid particle is reported, as by the per-particle kernel
     X[1500] = geo.hi + 1.0
     assert cubic2d.accelerations_runs(X, loc, theta, G, *args, A1, v1, V1, 0.05, vmap) == 1500
+
+
+@pytest.mark.parametrize("heat", [False, True])
+def test_cell_runs_deposit_equals_the_per_particle_deposit(heat):
+    """cubic2d.deposit_runs (the kernel set's deposit_heated on the swarm's arrays: a cell's
+    particles summed in one vectorised loop, the cell's 16 nodes written once) against the
+    per-particle deposit_heated: the same θ update bit for bit, the deposit to round-off (the
+    sums reordered), walls included, particles sorted by cell; a P ≤ 0 is reported at its
+    particle with nothing written for it."""
+    cells, per = [12, 9], [1, 0]
+    geo = Geo(cells, per, 3)
+    rng = np.random.default_rng(29)
+    n = 3000
+    X = geo.lo + rng.uniform(0.0, 1.0, (n, 2)) * (geo.hi - geo.lo)
+    X[:200, 1] = geo.lo[1] + rng.uniform(0.0, 1.5, 200) * geo.h[1]
+    order = np.empty(n, dtype=np.int64)
+    particle_mesh.cell_order(X, geo.lo, geo.inv_h, geo.cells, order)
+    X = X[order].copy()
+    m, th = rng.uniform(0.5, 1.5, n), rng.uniform(1.0, 2.0, n)
+    now, prev = rng.uniform(1.0, 1.5, n), rng.uniform(1.0, 1.5, n)
+    G = rng.uniform(0.0, 1.0, 2 * n) if heat else np.zeros(0)
+    e = np.zeros(0)
+    now_, prev_ = (now, prev) if heat else (e, e)
+    args = (geo.lo, geo.inv_h, 3, geo.nnodes, geo.periodic, geo.gs, geo.gm)
+    size = int(np.prod(geo.gm))
+    outs, thetas, prevs = [], [], []
+    for kernel in (cubic2d.deposit_runs, cubic2d.deposit_heated):
+        t, p, out = th.copy(), prev_.copy(), np.zeros(size)
+        assert kernel(X, m, t, 0.37, G, now_, p, 0.2, *args, out, np.zeros(n)) == -1
+        outs.append(out), thetas.append(t), prevs.append(p)
+    assert np.array_equal(thetas[0], thetas[1]) and np.array_equal(prevs[0], prevs[1])
+    assert np.abs(outs[0] - outs[1]).max() <= 1e-13 * np.abs(outs[1]).max()
+    assert kernel_set(2, 3).deposit_heated is cubic2d.deposit_mass_theta
+    if heat:  # a P ≤ 0 in the middle of a run
+        now2 = now.copy()
+        k = int(np.argmax(np.diff(np.floor((X[:, 0] - geo.lo[0]) * geo.inv_h[0])) == 0)) + 1
+        now2[k] = -1.0
+        t, p = th.copy(), prev.copy()
+        assert cubic2d.deposit_runs(X, m, t, 0.37, G, now2, p, 0.2, *args, np.zeros(size),
+                                    np.zeros(n)) == k
+        assert t[k] == th[k] and p[k] == prev[k]

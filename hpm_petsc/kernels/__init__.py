@@ -37,7 +37,7 @@ GENERIC = KernelSet(particle_mesh.deposit, particle_mesh.accelerations,
 _FAST = {
     (2, 3): KernelSet(cubic2d.deposit, cubic2d.accelerations, cubic2d.interpolate,
                       particle_mesh.gather_gradient, particle_mesh.second_z,
-                      cubic2d.gather, cubic2d.deposit_heated),
+                      cubic2d.gather, cubic2d.deposit_mass_theta),
     (3, 3): KernelSet(cubic3d.deposit, cubic3d.accelerations, cubic3d.interpolate,
                       particle_mesh.gather_gradient, particle_mesh.second_z,
                       cubic3d.accelerations_value,

@@ -117,6 +117,136 @@ def deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, or
     return -1
 
 
+REDUCE = FAST | {"reassoc"}  # a cell's 16 sums over its particles, vectorised
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def _heat_ok(pi_now, pi_prev, k0, k1):
+    """True if the extrapolated π* 1.5 π_now − 0.5 π_prev is positive for k0 … k1 − 1."""
+    bad = 0
+    for j in range(k0, k1):
+        k = U(j)
+        bad += 0 if 1.5 * pi_now[k] - 0.5 * pi_prev[k] > 0.0 else 1
+    return bad == 0
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def _run_heat(theta, G, pi_now, pi_prev, n, k0, k1, amp):
+    """deposit_heated's θ update for k0 … k1 − 1 (P > 0 checked by _heat_ok), vectorised."""
+    un = U(n)
+    for j in range(k0, k1):
+        k = U(j)
+        p = 1.5 * pi_now[k] - 0.5 * pi_prev[k]
+        theta[k] += amp * (G[k] - G[un + k]) / p
+        pi_prev[k] = pi_now[k]
+
+
+@numba.njit(cache=True, fastmath=REDUCE)
+def _run_sums(Xf, mass, theta, scale, k0, k1, lo0, lo1, ih0, ih1):
+    """Σ_k q_k ψ_a(x_k) ψ_b(z_k), q = m θ·scale, over k0 … k1 − 1 (one cell), as 16 numbers
+    (b-major): the deposit of a run of particles, vectorised (the sums reassociated)."""
+    a00 = a01 = a02 = a03 = a10 = a11 = a12 = a13 = 0.0
+    a20 = a21 = a22 = a23 = a30 = a31 = a32 = a33 = 0.0
+    for j in range(k0, k1):
+        k = U(j)
+        sx = (Xf[U(2) * k] - lo0) * ih0
+        sz = (Xf[U(2) * k + U(1)] - lo1) * ih1
+        x0, x1, x2, x3 = _w(sx - np.floor(sx))
+        z0, z1, z2, z3 = _w(sz - np.floor(sz))
+        qk = mass[k] * theta[k] * scale
+        c0, c1, c2, c3 = qk * z0, qk * z1, qk * z2, qk * z3
+        a00 += c0 * x0
+        a01 += c0 * x1
+        a02 += c0 * x2
+        a03 += c0 * x3
+        a10 += c1 * x0
+        a11 += c1 * x1
+        a12 += c1 * x2
+        a13 += c1 * x3
+        a20 += c2 * x0
+        a21 += c2 * x1
+        a22 += c2 * x2
+        a23 += c2 * x3
+        a30 += c3 * x0
+        a31 += c3 * x1
+        a32 += c3 * x2
+        a33 += c3 * x3
+    return (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33)
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def deposit_runs(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order, nnodes,
+                 periodic, gs, gm, out, q):
+    """deposit_heated (same contract; the deposit's sums in another order) by runs:
+    consecutive particles in the same cell get their θ update and their 16 sums as
+    vectorised loops (_run_heat, _run_sums) and the cell's 16 nodes are written once.  A
+    particle outside the fast ranges, or a run holding a P ≤ 0, goes through deposit_heated
+    particle by particle.  X C-contiguous (n, 2), θ of n entries (`deposit_mass_theta`
+    checks)."""
+    n = X.shape[0]
+    if X.shape[1] != 2 or theta.shape[0] != n or mass.shape[0] != n:
+        raise ValueError("deposit_runs: X must be (n, 2), mass and theta of n")
+    _check_size(out, gm)
+    heat = G.shape[0] == 2 * n and pi_now.shape[0] == n and pi_prev.shape[0] == n
+    ax, bx = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
+    az, bz = _fast_range(nnodes[1], periodic[1], gs[1], gm[1])
+    ox, oz, unx = 1 + gs[0], 1 + gs[1], U(gm[0])
+    lo0, lo1, ih0, ih1 = lo[0], lo[1], inv_h[0], inv_h[1]
+    Xf = X.reshape(-1)
+    g2 = np.zeros(2)
+    e0 = np.zeros(0)
+    k = 0
+    while k < n:
+        sx = (X[k, 0] - lo0) * ih0
+        sz = (X[k, 1] - lo1) * ih1
+        e = k + 1
+        if sx >= ax and sx < bx and sz >= az and sz < bz:
+            jx = np.floor(sx)
+            jz = np.floor(sz)
+            while e < n and np.floor((X[e, 0] - lo0) * ih0) == jx and \
+                    np.floor((X[e, 1] - lo1) * ih1) == jz:
+                e += 1
+            if not heat or _heat_ok(pi_now, pi_prev, k, e):
+                if heat:
+                    _run_heat(theta, G, pi_now, pi_prev, n, k, e, amp)
+                S = _run_sums(Xf, mass, theta, scale, k, e, lo0, lo1, ih0, ih1)
+                r = _first(sz, oz) * unx + _first(sx, ox)
+                for b in range(4):
+                    out[r] += S[4 * b]
+                    out[r + U(1)] += S[4 * b + 1]
+                    out[r + U(2)] += S[4 * b + 2]
+                    out[r + U(3)] += S[4 * b + 3]
+                    r += unx
+                k = e
+                continue
+            e = k + 1  # a P ≤ 0 in the run: particle by particle, to report the first
+        if heat:
+            g2[0] = G[k]
+            g2[1] = G[n + k]
+            bad = deposit_heated(X[k:e], mass[k:e], theta[k:e], scale, g2, pi_now[k:e],
+                                 pi_prev[k:e], amp, lo, inv_h, order, nnodes, periodic, gs, gm,
+                                 out, q)
+        else:
+            bad = deposit_heated(X[k:e], mass[k:e], theta[k:e], scale, e0, e0, e0, amp, lo,
+                                 inv_h, order, nnodes, periodic, gs, gm, out, q)
+        if bad >= 0:
+            return k
+        k = e
+    return -1
+
+
+def deposit_mass_theta(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order,
+                       nnodes, periodic, gs, gm, out, q):
+    """deposit_heated's entry in the kernel set: deposit_runs on the swarm's C-contiguous
+    (n, 2) X with θ, deposit_heated otherwise."""
+    n = X.shape[0]
+    if X.flags.c_contiguous and X.ndim == 2 and X.shape[1] == 2 and theta.shape[0] == n:
+        return deposit_runs(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order,
+                            nnodes, periodic, gs, gm, out, q)
+    return deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order,
+                          nnodes, periodic, gs, gm, out, q)
+
+
 @numba.njit(cache=True, fastmath=FAST)
 def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
                         val, V, h, vmap):
