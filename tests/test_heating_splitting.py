@@ -83,6 +83,26 @@ def test_gather_gives_pi_star_at_the_particles(dim, which):
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
+def test_vectorised_exponents_equal_the_generic_ones(dim):
+    """kernels.midpoint_heat.exponents (2D: flat X and V, vectorised, for V (n, 2) with vmap
+    [0, 1] and the slice's V (n, 3) with vmap [0, 2]; the generic loop otherwise) against
+    heat_exponents, to an ulp, periodic and wall directions."""
+    from hpm_petsc.kernels.midpoint_heat import exponents, heat_exponents
+    rng = np.random.default_rng(41 + dim)
+    grid, X, V, vmap, _ = _setup(dim, rng)
+    heating = ConveyorBelt(Section(dim), grid)
+    args = (heating.heat, heating.cool, 0.7, heating.length, heating._iperiodic)
+    n = X.shape[0]
+    layouts = [(V, vmap)] + ([(V[:, [0, 2]].copy(), np.array([0, 1]))] if dim == 2 else [])
+    for VV, vm in layouts:
+        want, got = np.zeros(2 * n), np.zeros(2 * n)
+        heat_exponents(X, VV, vm, 0.3, *args, want)
+        exponents(X, VV, vm, 0.3, *args, got)
+        assert np.abs(got - want).max() <= 1e-15 * np.abs(want).max()
+    grid.destroy()
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
 def test_heating_fused_into_the_deposit_equals_update_then_deposit(dim):
     rng = np.random.default_rng(23 + dim)
     grid, X, V, vmap, _ = _setup(dim, rng)

@@ -39,6 +39,64 @@ def heat_exponents(X, V, vmap, back, heat, cool, inv2s2, length, periodic, out):
         out[n + k] = -rc * inv2s2
 
 
+U = np.uint64
+
+
+@numba.njit(inline="always", cache=True)
+def _pair(x, z, h0, h1, c0, c1, p0, p1, L0, L1, i0, i1, inv2s2):
+    """The two exponents at (x, z) (scalars only, so it inlines into a vectorised loop; a
+    periodic direction has p = 1, the other p = 0)."""
+    dh0 = x - h0
+    dc0 = x - c0
+    dh1 = z - h1
+    dc1 = z - c1
+    dh0 -= p0 * (L0 * np.floor(dh0 * i0 + 0.5))
+    dc0 -= p0 * (L0 * np.floor(dc0 * i0 + 0.5))
+    dh1 -= p1 * (L1 * np.floor(dh1 * i1 + 0.5))
+    dc1 -= p1 * (L1 * np.floor(dc1 * i1 + 0.5))
+    return -(dh0 * dh0 + dh1 * dh1) * inv2s2, -(dc0 * dc0 + dc1 * dc1) * inv2s2
+
+
+@numba.njit(cache=True, fastmath={"contract", "nsz"})
+def _exponents_2d_v2(Xf, Vf, back, h0, h1, c0, c1, p0, p1, L0, L1, inv2s2, oh, oc):
+    """heat_exponents for d = 2, V (n, 2) with vmap [0, 1]: X and V flat (constant strides),
+    the two outputs apart, so LLVM vectorises the loop."""
+    i0, i1 = 1.0 / L0, 1.0 / L1
+    for j in range(oh.shape[0]):
+        k = U(j)
+        oh[k], oc[k] = _pair(Xf[U(2) * k] - back * Vf[U(2) * k],
+                             Xf[U(2) * k + U(1)] - back * Vf[U(2) * k + U(1)],
+                             h0, h1, c0, c1, p0, p1, L0, L1, i0, i1, inv2s2)
+
+
+@numba.njit(cache=True, fastmath={"contract", "nsz"})
+def _exponents_2d_v3(Xf, Vf, back, h0, h1, c0, c1, p0, p1, L0, L1, inv2s2, oh, oc):
+    """The same for the 2.5D slice: V (n, 3), vmap [0, 2]."""
+    i0, i1 = 1.0 / L0, 1.0 / L1
+    for j in range(oh.shape[0]):
+        k = U(j)
+        oh[k], oc[k] = _pair(Xf[U(2) * k] - back * Vf[U(3) * k],
+                             Xf[U(2) * k + U(1)] - back * Vf[U(3) * k + U(2)],
+                             h0, h1, c0, c1, p0, p1, L0, L1, i0, i1, inv2s2)
+
+
+def exponents(X, V, vmap, back, heat, cool, inv2s2, length, periodic, out):
+    """heat_exponents (same arguments and results to an ulp): the vectorised 2D kernels for
+    C-contiguous X (n, 2) with V (n, 2) and vmap [0, 1], or V (n, 3) and vmap [0, 2] (the
+    slice); heat_exponents otherwise."""
+    n = X.shape[0]
+    vm = tuple(int(v) for v in vmap)
+    kernel = {(2, (0, 1)): _exponents_2d_v2, (3, (0, 2)): _exponents_2d_v3}.get(
+        (V.shape[1], vm)) if X.ndim == 2 and X.shape[1] == 2 else None
+    if (kernel is None or not (X.flags.c_contiguous and V.flags.c_contiguous)
+            or V.shape[0] != n or out.shape[0] != 2 * n):
+        heat_exponents(X, V, vmap, back, heat, cool, inv2s2, length, periodic, out)
+        return
+    kernel(X.reshape(-1), V.reshape(-1), float(back), float(heat[0]), float(heat[1]),
+           float(cool[0]), float(cool[1]), float(periodic[0] != 0), float(periodic[1] != 0),
+           float(length[0]), float(length[1]), float(inv2s2), out[:n], out[n:])
+
+
 @numba.njit(cache=True, fastmath={"contract", "nsz"})
 def heat_update(theta, G, pi_now, pi_prev, amp):
     """θ_k += amp (G_h − G_c)/(1.5 π_now − 0.5 π_prev); π_prev ← π_now."""

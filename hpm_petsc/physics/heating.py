@@ -10,7 +10,7 @@ massless particles are heated (the massive ones keep their θ).
 import numba
 import numpy as np
 
-from ..kernels.midpoint_heat import heat_exponents, heat_update
+from ..kernels.midpoint_heat import exponents, heat_exponents, heat_update
 
 
 class ConveyorBelt:
@@ -75,8 +75,8 @@ class ConveyorBelt:
         n = X.shape[0]
         if self._G.shape[0] != 2 * n:
             self._G = np.zeros(2 * n)
-        heat_exponents(X, V, vmap, 0.5 * h, self.heat, self.cool, 1.0 / (2.0 * self.sigma ** 2),
-                       self.length, self._iperiodic, self._G)
+        exponents(X, V, vmap, 0.5 * h, self.heat, self.cool, 1.0 / (2.0 * self.sigma ** 2),
+                  self.length, self._iperiodic, self._G)  # vectorised in 2D
         np.exp(self._G, out=self._G)  # numpy's vectorised exp (libm's is ~10× slower here)
         if self.probes_only:
             keep = mass > 0
