@@ -51,6 +51,16 @@ def _setup(dim, rng, n=400):
     return grid, X, V, vmap, P
 
 
+def _heated(dim, seed):
+    """_setup's particles with the heating of Section(dim), θ and the two π* values."""
+    rng = np.random.default_rng(seed)
+    grid, X, V, vmap, _ = _setup(dim, rng)
+    n = X.shape[0]
+    th = rng.uniform(1.0, 2.0, n)
+    now, prev = rng.uniform(1.0, 1.5, n), rng.uniform(1.0, 1.5, n)
+    return rng, grid, X, V, vmap, ConveyorBelt(Section(dim), grid), th, now, prev
+
+
 @pytest.mark.parametrize("dim", [1, 2, 3])
 @pytest.mark.parametrize("which", ["fast", "generic"])
 def test_gather_gives_pi_star_at_the_particles(dim, which):
@@ -104,14 +114,11 @@ def test_vectorised_exponents_equal_the_generic_ones(dim):
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
 def test_heating_fused_into_the_deposit_equals_update_then_deposit(dim):
-    rng = np.random.default_rng(23 + dim)
-    grid, X, V, vmap, _ = _setup(dim, rng)
-    heating = ConveyorBelt(Section(dim), grid)
+    rng, grid, X, V, vmap, heating, th, now, prev = _heated(dim, 23 + dim)
     geometry = grid.kernel_args()
     size = grid.local.getSize()
     n = X.shape[0]
-    m, th = rng.uniform(0.5, 1.5, n), rng.uniform(1.0, 2.0, n)
-    now, prev = rng.uniform(1.0, 1.5, n), rng.uniform(1.0, 1.5, n)
+    m = rng.uniform(0.5, 1.5, n)
     G = heating.exponents(X, V, vmap, 0.05).copy()
     amp, scale = heating.amplitude(0.05, 1.3), 0.37
     # the reference: the substep's update, then the plain deposit of q = mθ·scale
@@ -148,12 +155,8 @@ def test_heating_fused_into_the_deposit_equals_update_then_deposit(dim):
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
 def test_midpoint_heat_matches_its_definition(dim):
-    rng = np.random.default_rng(7 + dim)
-    grid, X, V, vmap, _ = _setup(dim, rng)
-    heating = ConveyorBelt(Section(dim), grid)
+    _, grid, X, V, vmap, heating, th, now, prev = _heated(dim, 7 + dim)
     n = X.shape[0]
-    th = rng.uniform(1.0, 2.0, n)
-    now, prev = rng.uniform(1.0, 1.5, n), rng.uniform(1.0, 1.5, n)
     h, t = 0.05, 1.3
     Xm = X - 0.5 * h * V[:, vmap]
     g = []

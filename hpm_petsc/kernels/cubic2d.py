@@ -395,10 +395,19 @@ def accelerations_runs(X, field, theta, g, lo, inv_h, order, nnodes, periodic, g
     return -1
 
 
+_VALUES = [np.zeros(0)]  # gather's reused buffer for the values nobody asked for
+
+
 def gather(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A, val, V, h, vmap):
     """accelerations_value's entry in the kernel set: accelerations_runs on C-contiguous X and
-    A (the swarm's fields), accelerations_value otherwise."""
+    A (the swarm's fields), accelerations_value otherwise.  Values not wanted go to a buffer
+    kept between calls (not a fresh allocation every step)."""
     if X.flags.c_contiguous and A.flags.c_contiguous and X.ndim == 2 and X.shape[1] == 2:
+        n = X.shape[0]
+        if val.shape[0] != n:
+            if _VALUES[0].shape[0] < n:
+                _VALUES[0] = np.empty(n)
+            val = _VALUES[0][:n]
         return accelerations_runs(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs,
                                   gm, A, val, V, h, vmap)
     return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,

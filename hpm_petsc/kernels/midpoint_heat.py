@@ -71,7 +71,8 @@ def _exponents_2d_v2(Xf, Vf, back, h0, h1, c0, c1, p0, p1, L0, L1, inv2s2, oh, o
 
 @numba.njit(cache=True, fastmath={"contract", "nsz"})
 def _exponents_2d_v3(Xf, Vf, back, h0, h1, c0, c1, p0, p1, L0, L1, inv2s2, oh, oc):
-    """The same for the 2.5D slice: V (n, 3), vmap [0, 2]."""
+    """The same for the 2.5D slice: V (n, 3), vmap [0, 2].  A function of its own, not V's
+    stride as an argument: with a run-time stride LLVM does not vectorise the loop."""
     i0, i1 = 1.0 / L0, 1.0 / L1
     for j in range(oh.shape[0]):
         k = U(j)
