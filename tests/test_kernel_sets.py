@@ -567,3 +567,131 @@ def test_cell_runs_deposit_equals_the_per_particle_deposit(heat):
         assert cubic2d.deposit_runs(X, m, t, 0.37, G, now2, p, 0.2, *args, np.zeros(size),
                                     np.zeros(n)) == k
         assert t[k] == th[k] and p[k] == prev[k]
+
+
+def test_cell_runs_partition_the_particles_by_cell():
+    """cubic2d.cell_runs: the runs cover 0 … n in order, a fast run is a maximal stretch of
+    particles in one cell whose key is that cell's first stencil node (in the local array,
+    every node of the stencil inside it), and every other particle (near a wall, off the
+    local array, not finite) is a run of its own with a negative key."""
+    geo = Geo([12, 9], [1, 0], 3, owned=[(0, 12), (2, 6)])
+    rng = np.random.default_rng(41)
+    n = 2000
+    X = geo.lo + rng.uniform(0.0, 1.0, (n, 2)) * (geo.hi - geo.lo)
+    X[5] = [np.nan, 1.0]
+    X[6] = [np.inf, 1.0]
+    order = np.empty(n, dtype=np.int64)
+    particle_mesh.cell_order(X, geo.lo, geo.inv_h, geo.cells, order)
+    X = X[order].copy()
+    key, starts = np.empty(n, dtype=np.int64), np.empty(n + 1, dtype=np.int64)
+    m = cubic2d.cell_runs(X, *geo.args, key, starts)
+    assert starts[0] == 0 and starts[m] == n and np.all(np.diff(starts[:m + 1]) > 0)
+    s = np.stack([(X[:, a] - geo.lo[a]) * geo.inv_h[a] for a in range(2)], axis=1)
+    first = np.floor(s) - 1 - geo.gs[:2]  # local index of each direction's first node
+    with np.errstate(invalid="ignore"):
+        fast = np.all((first >= 0) & (first <= geo.gm[:2] - 4), axis=1)
+        fast &= (np.floor(s[:, 1]) >= 1) & (np.floor(s[:, 1]) <= geo.nnodes[1] - 3)  # walls
+    assert fast.sum() > n // 4 and (~fast).sum() > n // 4
+    runs = [(starts[i], starts[i + 1]) for i in range(m)]
+    for k, e in runs:
+        if fast[k]:
+            cell = first[k, 1] * geo.gm[0] + first[k, 0]
+            assert np.all(key[k:e] == cell) and np.all(fast[k:e])
+            assert e == n or not fast[e] or key[e] != cell  # maximal
+        else:
+            assert e == k + 1 and key[k] == -1 - k
+    assert sum(e - k for k, e in runs if fast[k]) == fast.sum()
+
+
+def test_runs_that_do_not_describe_the_particles_are_refused():
+    """The run kernels index the grid from the runs' keys: runs out of order or past the
+    particles, or a key past the local grid, raise before anything is written outside."""
+    geo = Geo([12, 9], [1, 0], 3)
+    rng = np.random.default_rng(43)
+    n = 300
+    X = geo.lo + rng.uniform(0.2, 0.8, (n, 2)) * (geo.hi - geo.lo)
+    key, starts = np.empty(n, dtype=np.int64), np.empty(n + 1, dtype=np.int64)
+    m = cubic2d.cell_runs(X, *geo.args, key, starts)
+    m_, th, A, V = np.ones(n), np.ones(n), np.zeros((n, 2)), np.zeros((n, 2))
+    e, vm = np.zeros(0), np.array([0, 1])
+    F = rng.normal(size=geo.size())
+    good = np.zeros(geo.size())
+    assert cubic2d.deposit_cells(X, m_, th, 1.0, e, e, e, 0.0, *geo.args, good, e, key, starts,
+                                 m) == -1
+    assert np.isclose(good.sum(), n)
+    bad_key = key.copy()
+    bad_key[starts[1]] = geo.size()  # past the grid
+    bad_starts = starts.copy()
+    bad_starts[m] = n + 5            # past the particles
+    for k_, s_ in ((bad_key, starts), (key, bad_starts)):
+        out = np.zeros(geo.size() + 64)
+        with pytest.raises(ValueError, match="cell runs do not describe"):
+            cubic2d.deposit_cells(X, m_, th, 1.0, e, e, e, 0.0, *geo.args, out, e, k_, s_, m)
+        assert not out[geo.size():].any()
+        with pytest.raises(ValueError, match="cell runs do not describe"):
+            cubic2d.gather_cells(X, F, th, G, *geo.args, A, np.zeros(n), V, 0.1, vm,
+                                 V.reshape(-1), k_, s_, m)
+
+
+def test_the_gather_reuses_the_deposits_runs_only_for_the_same_particles():
+    """A CellRuns computed by the deposit serves the gather of the same array; for another
+    array (or after `forget`) the gather finds its own runs: the result is the same either
+    way, and equals the per-particle gather's."""
+    geo = Geo([12, 9], [1, 0], 3)
+    rng = np.random.default_rng(47)
+    n = 1000
+    X = geo.lo + rng.uniform(0.0, 1.0, (n, 2)) * (geo.hi - geo.lo)
+    order = np.empty(n, dtype=np.int64)
+    particle_mesh.cell_order(X, geo.lo, geo.inv_h, geo.cells, order)
+    X = X[order].copy()
+    F, th = rng.normal(size=geo.size()), rng.uniform(1.0, 2.0, n)
+    e, vm = np.zeros(0), np.array([0, 1])
+    runs = cubic2d.CellRuns()
+    assert cubic2d.deposit_mass_theta(X, np.ones(n), th, 1.0, e, e, e, 0.0, *geo.args,
+                                      np.zeros(geo.size()), e, runs=runs) == -1
+    assert runs.describe(X, geo.gm) and not runs.describe(X.copy(), geo.gm)
+    ref = np.zeros((n, 2))
+    assert cubic2d.accelerations_value(X, F, th, G, *geo.args, ref, e, np.zeros((0, 1)), 0.0,
+                                       np.zeros(0, dtype=np.int64)) == -1
+    Y = X[::-1].copy()  # other particles: the runs do not describe them
+    refY = np.zeros((n, 2))
+    cubic2d.accelerations_value(Y, F, th[::-1].copy(), G, *geo.args, refY, e,
+                                np.zeros((0, 1)), 0.0, np.zeros(0, dtype=np.int64))
+    for arr, t, want in ((X, th, ref), (Y, th[::-1].copy(), refY)):
+        A = np.zeros((n, 2))
+        assert cubic2d.gather(arr, F, t, G, *geo.args, A, e, np.zeros((0, 1)), 0.0,
+                              np.zeros(0, dtype=np.int64), runs=runs) == -1
+        assert np.abs(A - want).max() <= 2e-15 * np.abs(want).max()
+    runs.forget()
+    assert not runs.describe(X, geo.gm)
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_outside_indices_lists_exactly_the_particles_owned_elsewhere(d):
+    """particle_mesh.outside_indices (the migration's test) against owner_cells: the
+    particles whose cell lies outside this rank's range, in order, NaN and the periodic wrap
+    and the top wall included."""
+    rng = np.random.default_rng(53 + d)
+    cells = np.array([8, 6, 10][:d])
+    per = np.array([1, 0, 0][:d])
+    lo, inv_h = np.zeros(d), np.full(d, 2.0)
+    first = np.array([2, 0, 3][:d], dtype=np.float64)
+    last = np.array([6, 6, 10][:d], dtype=np.float64)
+    n = 3000
+    X = rng.uniform(0.0, 1.0, (n, d)) * cells / inv_h
+    X[10, 0] = np.nan
+    X[11, -1] = cells[-1] / inv_h[-1]  # on the top wall: the last cell
+    X[12, 0] = -1e-17                   # wraps to the last cell
+    idx = np.zeros(n, dtype=np.int64)
+    c = particle_mesh.outside_indices(X, lo, inv_h, cells, per, first, last, idx)
+    fine = np.isfinite(X).all(axis=1)
+    cell = np.zeros((n, d), dtype=np.int64)
+    cf = np.zeros((fine.sum(), d), dtype=np.int64)
+    assert particle_mesh.owner_cells(np.ascontiguousarray(X[fine]), lo, inv_h, cells, per,
+                                     cf) == -1
+    cell[fine] = cf
+    inside = fine & np.all((cell >= first) & (cell < last), axis=1)
+    assert c == (~inside).sum() and 0 < c < n
+    assert np.array_equal(idx[:c], np.flatnonzero(~inside))
+    Xin = np.ascontiguousarray(X[inside])
+    assert particle_mesh.outside_indices(Xin, lo, inv_h, cells, per, first, last, idx) == 0

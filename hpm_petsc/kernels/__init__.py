@@ -18,7 +18,9 @@ particle_mesh.py):
     second_z(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val)       Σ field ∂²_Z ψ
 
 each returning −1 or the index of the first particle it could not handle (nothing written
-for it).  Cubic splines in 2D and 3D get the unrolled fast paths (cubic2d, cubic3d);
+for it).  `runs`, where not None, makes the buffers a force evaluation passes as `runs=` to
+its deposit_heated and then to its accelerations_value at the same positions: the particles'
+runs by cell are found once (cubic2d.cell_runs) and serve both.  Cubic splines in 2D and 3D get the unrolled fast paths (cubic2d, cubic3d);
 the 2D cubic set has a fused deposit_heated, the others compose it (midpoint_heat).
 """
 from collections import namedtuple
@@ -27,7 +29,7 @@ from . import cubic2d, cubic3d, particle_mesh
 from .midpoint_heat import composed_deposit_heated
 
 KernelSet = namedtuple("KernelSet", "deposit accelerations interpolate gradient second_z "
-                                    "accelerations_value deposit_heated")
+                                    "accelerations_value deposit_heated runs", defaults=(None,))
 
 GENERIC = KernelSet(particle_mesh.deposit, particle_mesh.accelerations,
                     particle_mesh.interpolate, particle_mesh.gather_gradient,
@@ -37,7 +39,7 @@ GENERIC = KernelSet(particle_mesh.deposit, particle_mesh.accelerations,
 _FAST = {
     (2, 3): KernelSet(cubic2d.deposit, cubic2d.accelerations, cubic2d.interpolate,
                       particle_mesh.gather_gradient, particle_mesh.second_z,
-                      cubic2d.gather, cubic2d.deposit_mass_theta),
+                      cubic2d.gather, cubic2d.deposit_mass_theta, cubic2d.CellRuns),
     (3, 3): KernelSet(cubic3d.deposit, cubic3d.accelerations, cubic3d.interpolate,
                       particle_mesh.gather_gradient, particle_mesh.second_z,
                       cubic3d.accelerations_value,

@@ -120,7 +120,7 @@ def deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, or
 REDUCE = FAST | {"reassoc"}  # a cell's 16 sums over its particles, vectorised
 
 
-@numba.njit(cache=True, fastmath=FAST)
+@numba.njit(inline="always", cache=True, fastmath=FAST)
 def _heat_ok(pi_now, pi_prev, k0, k1):
     """True if the extrapolated π* 1.5 π_now − 0.5 π_prev is positive for k0 … k1 − 1."""
     bad = 0
@@ -130,7 +130,7 @@ def _heat_ok(pi_now, pi_prev, k0, k1):
     return bad == 0
 
 
-@numba.njit(cache=True, fastmath=FAST)
+@numba.njit(inline="always", cache=True, fastmath=FAST)
 def _run_heat(theta, G, pi_now, pi_prev, n, k0, k1, amp):
     """deposit_heated's θ update for k0 … k1 − 1 (P > 0 checked by _heat_ok), vectorised."""
     un = U(n)
@@ -141,7 +141,7 @@ def _run_heat(theta, G, pi_now, pi_prev, n, k0, k1, amp):
         pi_prev[k] = pi_now[k]
 
 
-@numba.njit(cache=True, fastmath=REDUCE)
+@numba.njit(inline="always", cache=True, fastmath=REDUCE)
 def _run_sums(Xf, mass, theta, scale, k0, k1, lo0, lo1, ih0, ih1):
     """Σ_k q_k ψ_a(x_k) ψ_b(z_k), q = m θ·scale, over k0 … k1 − 1 (one cell), as 16 numbers
     (b-major): the deposit of a run of particles, vectorised (the sums reassociated)."""
@@ -175,74 +175,180 @@ def _run_sums(Xf, mass, theta, scale, k0, k1, lo0, lo1, ih0, ih1):
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def deposit_runs(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order, nnodes,
-                 periodic, gs, gm, out, q):
-    """deposit_heated (same contract; the deposit's sums in another order) by runs:
-    consecutive particles in the same cell get their θ update and their 16 sums as
-    vectorised loops (_run_heat, _run_sums) and the cell's 16 nodes are written once.  A
-    particle outside the fast ranges, or a run holding a P ≤ 0, goes through deposit_heated
-    particle by particle.  X C-contiguous (n, 2), θ of n entries (`deposit_mass_theta`
-    checks)."""
+def cell_runs(X, lo, inv_h, order, nnodes, periodic, gs, gm, key, starts):
+    """The runs of consecutive particles in one cell, for deposit_cells and gather_cells:
+    key[k] = the local index of the first of particle k's 16 stencil nodes when its stencil
+    lies in the fast ranges (`_fast_range`: a function of its cell only), −1 − k otherwise
+    (near a wall, off the local array, not finite: a run of its own); starts[i] = the first
+    particle of run i, starts[m] = n.  Returns m.  Two passes, both without branches: the
+    keys (vectorised) and the run starts (a compaction).  key of n entries, starts of
+    n + 1."""
     n = X.shape[0]
-    if X.shape[1] != 2 or theta.shape[0] != n or mass.shape[0] != n:
-        raise ValueError("deposit_runs: X must be (n, 2), mass and theta of n")
-    _check_size(out, gm)
-    heat = G.shape[0] == 2 * n and pi_now.shape[0] == n and pi_prev.shape[0] == n
+    if X.shape[1] != 2 or key.shape[0] < n or starts.shape[0] < n + 1:
+        raise ValueError("cell_runs: X must be (n, 2), key of n entries, starts of n + 1")
     ax, bx = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
     az, bz = _fast_range(nnodes[1], periodic[1], gs[1], gm[1])
-    ox, oz, unx = 1 + gs[0], 1 + gs[1], U(gm[0])
+    ox, oz, nx = 1 + gs[0], 1 + gs[1], gm[0]
     lo0, lo1, ih0, ih1 = lo[0], lo[1], inv_h[0], inv_h[1]
     Xf = X.reshape(-1)
-    g2 = np.zeros(2)
+    for j in range(n):
+        sx = (Xf[2 * j] - lo0) * ih0
+        sz = (Xf[2 * j + 1] - lo1) * ih1
+        fast = (sx >= ax) & (sx < bx) & (sz >= az) & (sz < bz)
+        c = (int(np.floor(sz)) - oz) * nx + (int(np.floor(sx)) - ox)
+        key[j] = c if fast else -1 - j
+    m = 0
+    if n > 0:
+        starts[0] = 0
+        m = 1
+    for j in range(1, n):
+        starts[m] = j
+        m += 1 if key[j] != key[j - 1] else 0
+    starts[m] = n
+    return m
+
+
+@numba.njit(inline="always", cache=True)
+def _run_bounds(key, starts, i, n, rmax):
+    """Run i's particles k … e − 1 and the first stencil node r of its cell (−1: not a fast
+    run), checked: runs that do not lie in 0 … n or a node past rmax raise (the kernels
+    never index outside their arrays, whatever runs they are given)."""
+    k = starts[i]
+    e = starts[i + 1]
+    if not (0 <= k and k < e and e <= n):
+        raise ValueError("cell runs do not describe these particles")
+    r = key[k]
+    if r > rmax:
+        raise ValueError("cell runs do not describe this grid")
+    return k, e, r
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def heat_all(theta, G, pi_now, pi_prev, amp):
+    """deposit_heated's θ update for every particle (vectorised, bit for bit the same) when
+    every P = 1.5 π_now − 0.5 π_prev is positive: returns True.  False, with nothing
+    written, if one is not."""
+    n = theta.shape[0]
+    if G.shape[0] != 2 * n or pi_now.shape[0] != n or pi_prev.shape[0] != n:
+        raise ValueError("heat_all: G of 2n entries, pi_now and pi_prev of n")
+    if not _heat_ok(pi_now, pi_prev, 0, n):
+        return False
+    _run_heat(theta, G, pi_now, pi_prev, n, 0, n, amp)
+    return True
+
+
+@numba.njit(cache=True, fastmath=REDUCE)
+def _deposit_runs(X, mass, theta, scale, lo, inv_h, order, nnodes, periodic, gs, gm, out, q,
+                  key, starts, m):
+    """out[i] += Σ_k m_k θ_k·scale ψ_i(X_k) over the runs: a run's 16 sums in one vectorised
+    loop (_run_sums, reassociated: the only sums in here), its cell's 16 nodes written once;
+    particles of no fast run one by one through deposit_heated (checked).  Returns −1 or
+    the first particle off the local grid."""
+    n = X.shape[0]
+    unx = U(gm[0])
+    rmax = (gm[1] - 4) * gm[0] + gm[0] - 4
+    lo0, lo1, ih0, ih1 = lo[0], lo[1], inv_h[0], inv_h[1]
+    Xf = X.reshape(-1)
     e0 = np.zeros(0)
-    k = 0
-    while k < n:
-        sx = (X[k, 0] - lo0) * ih0
-        sz = (X[k, 1] - lo1) * ih1
-        e = k + 1
-        if sx >= ax and sx < bx and sz >= az and sz < bz:
-            jx = np.floor(sx)
-            jz = np.floor(sz)
-            while e < n and np.floor((X[e, 0] - lo0) * ih0) == jx and \
-                    np.floor((X[e, 1] - lo1) * ih1) == jz:
-                e += 1
-            if not heat or _heat_ok(pi_now, pi_prev, k, e):
-                if heat:
-                    _run_heat(theta, G, pi_now, pi_prev, n, k, e, amp)
-                S = _run_sums(Xf, mass, theta, scale, k, e, lo0, lo1, ih0, ih1)
-                r = _first(sz, oz) * unx + _first(sx, ox)
-                for b in range(4):
-                    out[r] += S[4 * b]
-                    out[r + U(1)] += S[4 * b + 1]
-                    out[r + U(2)] += S[4 * b + 2]
-                    out[r + U(3)] += S[4 * b + 3]
-                    r += unx
-                k = e
-                continue
-            e = k + 1  # a P ≤ 0 in the run: particle by particle, to report the first
-        if heat:
-            g2[0] = G[k]
-            g2[1] = G[n + k]
-            bad = deposit_heated(X[k:e], mass[k:e], theta[k:e], scale, g2, pi_now[k:e],
-                                 pi_prev[k:e], amp, lo, inv_h, order, nnodes, periodic, gs, gm,
-                                 out, q)
-        else:
-            bad = deposit_heated(X[k:e], mass[k:e], theta[k:e], scale, e0, e0, e0, amp, lo,
-                                 inv_h, order, nnodes, periodic, gs, gm, out, q)
-        if bad >= 0:
-            return k
-        k = e
+    for i in range(m):
+        k, e, r = _run_bounds(key, starts, i, n, rmax)
+        if r >= 0:
+            S = _run_sums(Xf, mass, theta, scale, k, e, lo0, lo1, ih0, ih1)
+            ur = U(r)
+            for b in range(4):
+                out[ur] += S[4 * b]
+                out[ur + U(1)] += S[4 * b + 1]
+                out[ur + U(2)] += S[4 * b + 2]
+                out[ur + U(3)] += S[4 * b + 3]
+                ur += unx
+            continue
+        for j in range(k, e):
+            if deposit_heated(X[j:j + 1], mass[j:j + 1], theta[j:j + 1], scale, e0, e0, e0,
+                              0.0, lo, inv_h, order, nnodes, periodic, gs, gm, out, q) >= 0:
+                return j
     return -1
 
 
+@numba.njit(cache=True, fastmath=FAST)
+def deposit_cells(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order, nnodes,
+                  periodic, gs, gm, out, q, key, starts, m):
+    """deposit_heated (same contract; the deposit's sums in another order) over the runs of
+    cell_runs: the θ update of every particle first (heat_all, vectorised), then each run's
+    16 sums in one vectorised loop with the cell's 16 nodes written once (_deposit_runs).
+    If some P ≤ 0, deposit_heated itself does the whole deposit (it reports the first such
+    particle with nothing written for it).  X C-contiguous (n, 2), θ of n entries
+    (`deposit_mass_theta` checks)."""
+    n = X.shape[0]
+    if X.shape[1] != 2 or theta.shape[0] != n or mass.shape[0] != n or key.shape[0] < n:
+        raise ValueError("deposit_cells: X must be (n, 2), mass, theta and key of n")
+    _check_size(out, gm)
+    if G.shape[0] == 2 * n and pi_now.shape[0] == n and pi_prev.shape[0] == n:
+        if not heat_all(theta, G, pi_now, pi_prev, amp):
+            return deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h,
+                                  order, nnodes, periodic, gs, gm, out, q)
+    return _deposit_runs(X, mass, theta, scale, lo, inv_h, order, nnodes, periodic, gs, gm,
+                         out, q, key, starts, m)
+
+
+class CellRuns:
+    """Buffers for cell_runs and the particle array they were computed for.  The force
+    evaluation (physics/hpm.py) computes them in its deposit and uses them again in its
+    gather, at the same positions; `forget` after that."""
+
+    def __init__(self):
+        self.key = np.empty(0, dtype=np.int64)
+        self.starts = np.zeros(1, dtype=np.int64)
+        self.m = 0
+        self._tag = None
+
+    def compute(self, X, lo, inv_h, order, nnodes, periodic, gs, gm):
+        n = X.shape[0]
+        if self.key.shape[0] < n:
+            self.key = np.empty(n, dtype=np.int64)
+            self.starts = np.empty(n + 1, dtype=np.int64)
+        self.m = cell_runs(X, lo, inv_h, order, nnodes, periodic, gs, gm, self.key,
+                           self.starts)
+        self._tag = (X.ctypes.data, n, gm.tobytes())
+        return self
+
+    def describe(self, X, gm):
+        """True if computed for this array (same memory, count and local grid) since the
+        last `forget`."""
+        return self._tag == (X.ctypes.data, X.shape[0], gm.tobytes())
+
+    def forget(self):
+        self._tag = None
+
+
+_RUNS = CellRuns()  # the kernels' own, when the caller brings none
+
+
+def _runs_for(X, runs, geometry, reuse):
+    if runs is None:
+        runs = _RUNS
+    elif reuse and runs.describe(X, geometry[-1]):
+        return runs
+    return runs.compute(X, *geometry)
+
+
+def deposit_runs(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order, nnodes,
+                 periodic, gs, gm, out, q):
+    """deposit_cells over freshly computed runs (deposit_heated's contract)."""
+    r = _runs_for(X, None, (lo, inv_h, order, nnodes, periodic, gs, gm), False)
+    return deposit_cells(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order,
+                         nnodes, periodic, gs, gm, out, q, r.key, r.starts, r.m)
+
+
 def deposit_mass_theta(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order,
-                       nnodes, periodic, gs, gm, out, q):
-    """deposit_heated's entry in the kernel set: deposit_runs on the swarm's C-contiguous
-    (n, 2) X with θ, deposit_heated otherwise."""
+                       nnodes, periodic, gs, gm, out, q, runs=None):
+    """deposit_heated's entry in the kernel set: deposit_cells on the swarm's C-contiguous
+    (n, 2) X with θ, deposit_heated otherwise.  runs: a CellRuns to compute the runs into
+    (for the gather that follows at the same positions)."""
     n = X.shape[0]
     if X.flags.c_contiguous and X.ndim == 2 and X.shape[1] == 2 and theta.shape[0] == n:
-        return deposit_runs(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order,
-                            nnodes, periodic, gs, gm, out, q)
+        r = _runs_for(X, runs, (lo, inv_h, order, nnodes, periodic, gs, gm), False)
+        return deposit_cells(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h,
+                             order, nnodes, periodic, gs, gm, out, q, r.key, r.starts, r.m)
     return deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order,
                           nnodes, periodic, gs, gm, out, q)
 
@@ -310,7 +416,7 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
             V[k, vmap[1]] += h * a1
     return -1
 
-@numba.njit(cache=True, fastmath=FAST)
+@numba.njit(inline="always", cache=True, fastmath=FAST)
 def _run_gather(Xf, theta, field, k0, k1, r, unx, lo0, lo1, ih0, ih1, g, Af, val):
     """accelerations_value's fast path for the particles k0 … k1 − 1, all in the cell whose
     4×4 stencil starts at local index r: its 16 field values are loaded once, and the loop
@@ -347,69 +453,82 @@ def _run_gather(Xf, theta, field, k0, k1, r, unx, lo0, lo1, ih0, ih1, g, Af, val
         val[k] = x0 * s0 + x1 * s1 + x2 * s2 + x3 * s3
 
 
+@numba.njit(inline="always", cache=True, fastmath=FAST)
+def _run_kick2(Vf, Af, h, k0, k1):
+    """The closing kick V += h·A for k0 … k1 − 1, V and A (n, 2) seen flat: vectorised."""
+    for j in range(U(2) * U(k0), U(2) * U(k1)):
+        Vf[j] += h * Af[j]
+
+
 @numba.njit(cache=True, fastmath=FAST)
-def accelerations_runs(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
-                       val, V, h, vmap):
-    """accelerations_value (same contract and results to an ulp) by runs: consecutive
-    particles in the same cell share its 16 field values and go through the vectorised
-    _run_gather; particles outside the fast ranges take accelerations_value's checked path
-    one by one.  As fast as accelerations_value on unsorted particles, ≈ 2× faster on particles
-    sorted by cell (Particles.sort_by_cell).  X, A: C-contiguous (n, 2) (`gather` checks)."""
+def gather_cells(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A, val, V,
+                 h, vmap, Vf, key, starts, m):
+    """accelerations_value (same contract and results to an ulp) over the runs of cell_runs:
+    a run's particles share its cell's 16 field values in the vectorised _run_gather;
+    particles of no fast run take accelerations_value's checked path one by one.  ≈ 2×
+    faster than accelerations_value on particles sorted by cell (Particles.sort_by_cell), as
+    fast on unsorted ones.  X, A: C-contiguous (n, 2); Vf: V seen flat when V is (n, 2) with
+    vmap (0, 1) (its kick is then vectorised too), else empty (`gather` checks)."""
     n = X.shape[0]
-    if X.shape[1] != 2 or A.shape[0] != n or A.shape[1] != 2 or theta.shape[0] < n:
-        raise ValueError("accelerations_runs: X, A must be (n, 2), theta of n")
-    want = val.shape[0] == n
+    if X.shape[1] != 2 or A.shape[0] != n or A.shape[1] != 2 or theta.shape[0] < n or \
+            key.shape[0] < n or val.shape[0] != n:
+        raise ValueError("gather_cells: X, A must be (n, 2), theta, key and val of n")
     kick = _wants_kick(V, vmap, n, 2)
+    flat_kick = kick and Vf.shape[0] == 2 * n and V.shape[1] == 2 and vmap[0] == 0 and \
+        vmap[1] == 1
     _check_size(field, gm)
-    ax, bx = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
-    az, bz = _fast_range(nnodes[1], periodic[1], gs[1], gm[1])
-    ox, oz, unx = 1 + gs[0], 1 + gs[1], U(gm[0])
+    unx = U(gm[0])
+    rmax = (gm[1] - 4) * gm[0] + gm[0] - 4
     lo0, lo1, ih0, ih1 = lo[0], lo[1], inv_h[0], inv_h[1]
     Xf = X.reshape(-1)
     Af = A.reshape(-1)
-    out = val if want else np.empty(n)
-    k = 0
-    while k < n:
-        sx = (X[k, 0] - lo0) * ih0
-        sz = (X[k, 1] - lo1) * ih1
-        if sx >= ax and sx < bx and sz >= az and sz < bz:
-            jx = np.floor(sx)
-            jz = np.floor(sz)
-            e = k + 1
-            while e < n and np.floor((X[e, 0] - lo0) * ih0) == jx and \
-                    np.floor((X[e, 1] - lo1) * ih1) == jz:
-                e += 1
-            _run_gather(Xf, theta, field, k, e, _first(sz, oz) * unx + _first(sx, ox), unx,
-                        lo0, lo1, ih0, ih1, g, Af, out)
-        else:  # near a wall, outside the local array or not finite: one, checked
-            e = k + 1
-            if accelerations_value(X[k:e], field, theta[k:e], g, lo, inv_h, order, nnodes,
-                                   periodic, gs, gm, A[k:e], out[k:e], V[:0], 0.0,
-                                   vmap) >= 0:
-                return k
-        if kick:
+    for i in range(m):
+        k, e, r = _run_bounds(key, starts, i, n, rmax)
+        if r >= 0:
+            _run_gather(Xf, theta, field, k, e, U(r), unx, lo0, lo1, ih0, ih1, g, Af, val)
+        else:  # near a wall, outside the local array or not finite: one by one, checked
+            for j in range(k, e):
+                if accelerations_value(X[j:j + 1], field, theta[j:j + 1], g, lo, inv_h, order,
+                                       nnodes, periodic, gs, gm, A[j:j + 1], val[j:j + 1],
+                                       V[:0], 0.0, vmap) >= 0:
+                    return j
+        if flat_kick:
+            _run_kick2(Vf, Af, h, k, e)
+        elif kick:
             for j in range(k, e):
                 V[j, vmap[0]] += h * A[j, 0]
                 V[j, vmap[1]] += h * A[j, 1]
-        k = e
     return -1
 
 
 _VALUES = [np.zeros(0)]  # gather's reused buffer for the values nobody asked for
+_NO_FLAT = np.zeros(0)
 
 
-def gather(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A, val, V, h, vmap):
+def accelerations_runs(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
+                       val, V, h, vmap, runs=None):
+    """gather_cells over runs computed here, or over `runs` (a CellRuns) if they describe X
+    (the deposit of the same force evaluation computed them).  X, A: C-contiguous (n, 2)."""
+    n = X.shape[0]
+    if val.shape[0] != n:
+        if _VALUES[0].shape[0] < n:
+            _VALUES[0] = np.empty(n)
+        val = _VALUES[0][:n]
+    flat = V.shape == (n, 2) and V.flags.c_contiguous and vmap.shape[0] == 2
+    Vf = V.reshape(-1) if flat else _NO_FLAT
+    r = _runs_for(X, runs, (lo, inv_h, order, nnodes, periodic, gs, gm), True)
+    return gather_cells(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
+                        val, V, h, vmap, Vf, r.key, r.starts, r.m)
+
+
+def gather(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A, val, V, h, vmap,
+           runs=None):
     """accelerations_value's entry in the kernel set: accelerations_runs on C-contiguous X and
     A (the swarm's fields), accelerations_value otherwise.  Values not wanted go to a buffer
     kept between calls (not a fresh allocation every step)."""
     if X.flags.c_contiguous and A.flags.c_contiguous and X.ndim == 2 and X.shape[1] == 2:
-        n = X.shape[0]
-        if val.shape[0] != n:
-            if _VALUES[0].shape[0] < n:
-                _VALUES[0] = np.empty(n)
-            val = _VALUES[0][:n]
         return accelerations_runs(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs,
-                                  gm, A, val, V, h, vmap)
+                                  gm, A, val, V, h, vmap, runs)
     return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
                                A, val, V, h, vmap)
 

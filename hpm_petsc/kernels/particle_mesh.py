@@ -331,18 +331,77 @@ def drift(X, V, dt, lo, hi, periodic):
     return displace(X, X, V, dt, lo, hi, periodic, True)
 
 
+@numba.njit(inline="always", cache=True)
+def _inside2(Xf, k, l0, l1, i0, i1, a0, b0, a1, b1):
+    s0 = (Xf[np.uint64(2) * k] - l0) * i0
+    s1 = (Xf[np.uint64(2) * k + np.uint64(1)] - l1) * i1
+    return (s0 >= a0) & (s0 < b0) & (s1 >= a1) & (s1 < b1)
+
+
+@numba.njit(inline="always", cache=True)
+def _inside3(Xf, k, l0, l1, l2, i0, i1, i2, a0, b0, a1, b1, a2, b2):
+    s0 = (Xf[np.uint64(3) * k] - l0) * i0
+    s1 = (Xf[np.uint64(3) * k + np.uint64(1)] - l1) * i1
+    s2 = (Xf[np.uint64(3) * k + np.uint64(2)] - l2) * i2
+    return (s0 >= a0) & (s0 < b0) & (s1 >= a1) & (s1 < b1) & (s2 >= a2) & (s2 < b2)
+
+
+@numba.njit(cache=True)
+def _maybe_outside(X, lo, inv_h, first, last, idx):
+    """idx[:c] = the particles not inside [first, last) by the fast test of outside_indices
+    (no wrap, no clamp; NaN fails it), c returned.  For d = 2 and 3 a vectorised count comes
+    first (X seen flat, constant stride), and the list only when the count is not 0: in most
+    steps no particle is near leaving."""
+    n, d = X.shape
+    U = np.uint64
+    Xf = X.reshape(-1)
+    c = 0
+    if d == 2:
+        l0, l1, i0, i1 = lo[0], lo[1], inv_h[0], inv_h[1]
+        a0, b0, a1, b1 = first[0], last[0], first[1], last[1]
+        for j in range(n):
+            c += 0 if _inside2(Xf, U(j), l0, l1, i0, i1, a0, b0, a1, b1) else 1
+        if c == 0:
+            return 0
+        c = 0
+        for j in range(n):
+            idx[c] = j
+            c += 0 if _inside2(Xf, U(j), l0, l1, i0, i1, a0, b0, a1, b1) else 1
+    elif d == 3:
+        l0, l1, l2, i0, i1, i2 = lo[0], lo[1], lo[2], inv_h[0], inv_h[1], inv_h[2]
+        a0, b0, a1, b1, a2, b2 = first[0], last[0], first[1], last[1], first[2], last[2]
+        for j in range(n):
+            c += 0 if _inside3(Xf, U(j), l0, l1, l2, i0, i1, i2, a0, b0, a1, b1, a2, b2) else 1
+        if c == 0:
+            return 0
+        c = 0
+        for j in range(n):
+            idx[c] = j
+            c += 0 if _inside3(Xf, U(j), l0, l1, l2, i0, i1, i2, a0, b0, a1, b1, a2, b2) else 1
+    else:
+        for j in range(n):
+            s0 = (X[j, 0] - lo[0]) * inv_h[0]
+            idx[c] = j
+            c += 0 if (s0 >= first[0]) & (s0 < last[0]) else 1
+    return c
+
+
 @numba.njit(cache=True)
 def outside_indices(X, lo, inv_h, cells, periodic, first, last, idx):
     """The particles whose cell (computed exactly as in owner_cells) is not in this rank's cell
     range [first, last) in every direction: their number, and their indices in idx[:count]
-    (when idx has room; it must have X.shape[0] entries for all of them).
+    (idx must have X.shape[0] entries; X C-contiguous).
 
     A coordinate with first ≤ s < last is inside without more work (floor(s) is then in the
-    range and needs neither wrap nor clamp); any other takes owner_cells' exact path."""
+    range and needs neither wrap nor clamp): one branch-free pass lists the particles that
+    fail that test (_maybe_outside), and only they take owner_cells' exact path."""
     n, d = X.shape
-    room = idx.shape[0] >= n
+    if idx.shape[0] < n or d < 1 or d > 3:
+        raise ValueError("outside_indices: idx needs an entry per particle, X 1 to 3 columns")
+    m = _maybe_outside(X, lo, inv_h, first, last, idx)
     c = 0
-    for k in range(n):
+    for i in range(m):
+        k = idx[i]
         out = False
         for a in range(d):
             s = (X[k, a] - lo[a]) * inv_h[a]
@@ -360,8 +419,7 @@ def outside_indices(X, lo, inv_h, cells, periodic, first, last, idx):
                 out = True
                 break
         if out:
-            if room:
-                idx[c] = k
+            idx[c] = k  # c ≤ i: the list is compacted in place
             c += 1
     return c
 
@@ -406,7 +464,7 @@ def count_outside(X, lo, inv_h, cells, periodic, first, last):
     """Number of particles whose cell (computed exactly as in owner_cells) is not in this
     rank's cell range [first, last) in every direction (outside_indices without the list)."""
     return outside_indices(X, lo, inv_h, cells, periodic, first, last,
-                           np.zeros(0, dtype=np.int64))
+                           np.empty(X.shape[0], dtype=np.int64))
 
 
 @numba.njit(cache=True)

@@ -54,6 +54,9 @@ class HPMModel:
         self._no_v, self._no_val = np.zeros((0, 1)), np.zeros(0)  # "not wanted" arguments
         self._no_map = np.zeros(0, dtype=np.int64)
         self.kernels = kernel_set(grid.dim, grid.order)  # unrolled where (d, order) has one
+        # the particles' runs by cell, found by the deposit and used again by the gather
+        self._runs = self.kernels.runs() if self.kernels.runs else None
+        self._runs_kw = {"runs": self._runs} if self._runs else {}
 
     # -- (3.8), (3.11) -------------------------------------------------------------------
     def deposit_density(self, heat=None):
@@ -64,6 +67,8 @@ class HPMModel:
         the same pass as the deposit (kernels.deposit_heated); HeatingFailed if the
         extrapolated π* is not positive."""
         g = self.grid
+        if self._runs:
+            self._runs.forget()  # found again below, for these positions
         with self.timers("deposit"):
             local = g.local
             local.set(0.0)
@@ -78,7 +83,8 @@ class HPMModel:
                     G, amp, now, prev = self._no_val, 0.0, self._no_val, self._no_val
                 scale = 1.0 / self.thermo.rho0T0 if self.thermo.rho0T0 != 1.0 else 1.0
                 bad = self.kernels.deposit_heated(X, m, th, scale, G, now, prev, amp,
-                                                  *g.kernel_args(), local.getArray(), self._q)
+                                                  *g.kernel_args(), local.getArray(), self._q,
+                                                  **self._runs_kw)
                 off = None
                 if bad >= 0:
                     p = 1.5 * now[bad] - 0.5 * prev[bad] if heat else 1.0
@@ -149,11 +155,14 @@ class HPMModel:
                     val = arrays[-1] if value_field else self._no_val
                     h, vmap = kick if kick else (0.0, self._no_map)
                     bad = self.kernels.accelerations_value(X, field, th, self.g,
-                                                           *g.kernel_args(), A, val, V, h, vmap)
+                                                           *g.kernel_args(), A, val, V, h, vmap,
+                                                           **self._runs_kw)
                 else:
                     bad = self.kernels.accelerations(X, field, th, self.g, *g.kernel_args(), A)
                 if bad >= 0 and off is None:
                     off = ParticleOffGrid(bad, X[bad].copy())
+        if self._runs:
+            self._runs.forget()  # the particles move before the next deposit
         if off is not None:
             raise off
 
