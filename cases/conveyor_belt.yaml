@@ -13,6 +13,7 @@ grid:
   cells: [128, 128]
   periodic: [true, false]
   order: 3
+  balance: true   # split z among the ranks by particles per layer (z < 1/2 is empty)
 physics: {g: 1.0, cp: 1.0, R: 1.0, kappa: 1.0, p0: 1.0}
 column: {pi_offset: 10.0, z_min: 0.25, z_start: 0.5, spacing: 0.25, per_cell: 4, z_end: 6.2341}
 # The smoother: the exact FFT-in-x + tridiagonal-in-z solve (a KSP preonly with a python PC;

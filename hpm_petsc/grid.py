@@ -10,8 +10,30 @@ from petsc4py import PETSc
 STENCIL_WIDTH = 2  # cubic B-splines touch two nodes either side of the particle's cell
 
 
+def balanced_ranges(weights, nodes, parts, least=2 * STENCIL_WIDTH):
+    """Nodes per part (a DMDA's ownership ranges in one direction) for `parts` consecutive
+    parts of `nodes` nodes with about equal total weight (weights: one per node), each at
+    least `least` nodes: part r ends where the running weight first reaches r/parts of the
+    total, moved as little as the minimum size needs."""
+    w = np.zeros(nodes)
+    w[:len(weights)] = np.asarray(weights, dtype=float)[:nodes]
+    if parts <= 1 or nodes < parts * least or not w.sum() > 0.0:
+        return None
+    run = np.cumsum(w)
+    ends = [int(np.searchsorted(run, r * run[-1] / parts)) + 1 for r in range(1, parts)]
+    ends = [min(max(e, (r + 1) * least), nodes - (parts - 1 - r) * least)
+            for r, e in enumerate(ends)]
+    for r in range(1, len(ends)):
+        ends[r] = max(ends[r], ends[r - 1] + least)
+    edges = [0] + ends + [nodes]
+    return [b - a for a, b in zip(edges, edges[1:])]
+
+
 class Grid:
-    def __init__(self, comm, lower, upper, cells, periodic, order=3):
+    def __init__(self, comm, lower, upper, cells, periodic, order=3, layer_weights=None):
+        """layer_weights: optional weight of each cell layer of the last direction (e.g. the
+        initial particles per layer); with more than one rank in that direction, its
+        ownership ranges are chosen to balance them (balanced_ranges) instead of nodes."""
         self.comm = comm
         self.dim = len(cells)
         self.order = int(order)
@@ -26,6 +48,8 @@ class Grid:
                                  stencil_width=STENCIL_WIDTH, comm=comm, setup=False)
         da.setFromOptions()
         da.setUp()
+        if layer_weights is not None:
+            da = self._balanced(da, layer_weights, nodes, periodic, comm)
         self.da = da
         self.nnodes = np.array(da.getSizes(), dtype=np.int64)
         self.cells = np.array([n if p else n - 1 for n, p in zip(self.nnodes, self.periodic)],
@@ -50,6 +74,25 @@ class Grid:
                                   dtype=np.int64)
         self.local = da.createLocalVec()
         self.gamma = self._gamma()
+
+    @staticmethod
+    def _balanced(da, weights, nodes, periodic, comm):
+        """The same DMDA with the last direction's ownership ranges balancing `weights` (cell
+        j's weight on node j; a top wall node weighs nothing)."""
+        procs = da.getProcSizes()
+        lz = balanced_ranges(weights, nodes[-1], procs[-1])
+        ranges = [list(r) for r in da.getOwnershipRanges()]
+        if lz is None or lz == ranges[-1]:
+            return da
+        B = PETSc.DM.BoundaryType
+        new = PETSc.DMDA().create(dim=len(nodes), dof=1, sizes=tuple(nodes), proc_sizes=procs,
+                                  boundary_type=tuple(B.PERIODIC if p else B.NONE
+                                                      for p in periodic),
+                                  stencil_type=PETSc.DMDA.StencilType.BOX,
+                                  stencil_width=STENCIL_WIDTH, comm=comm,
+                                  ownership_ranges=tuple(ranges[:-1]) + (tuple(lz),))
+        da.destroy()
+        return new
 
     # -- vectors -------------------------------------------------------------------------
     def global_vec(self):

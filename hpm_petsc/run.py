@@ -19,7 +19,7 @@ from .diagnostics.core import Energy, Mass, MaxSpeed
 from .errors import Interrupted, SimulationError
 from .grid import Grid
 from .initialisation.geostrophic import add_background_wind
-from .initialisation.hydrostatic import Background, perturb
+from .initialisation.hydrostatic import Background, layer_weights, perturb
 from .interrupt import StopRequests
 from .io.checkpoint import NAME as CHECKPOINT, continue_series, write_checkpoint
 from .io.diagnostics import DiagnosticsFile
@@ -48,7 +48,8 @@ class Run:
         self.time, self.failed = 0.0, False  # set by run_case at the end (scene summaries)
         self.scene = scene_for(case)(case)
         g = case.grid
-        self.grid = Grid(comm, g.lower, g.upper, g.cells, g.periodic, g.order)
+        self.grid = Grid(comm, g.lower, g.upper, g.cells, g.periodic, g.order,
+                         layer_weights(case) if g.balance else None)
         self.particles = Particles(self.grid, case.velocity_dim,
                                    extra_fields(case.integrator.name), extra_scalar_fields(case))
         self.model = HPMModel(self.grid, self.particles, case.physics, self.timers,

@@ -6,9 +6,13 @@ x = (I − α²L)⁻¹ Γ⁻¹ r: a real FFT (numpy.fft.rfftn) over the periodic
 there (symbol −4/Δ² sin²(πk/n)); per Fourier mode (I − α²L) is then exactly tridiagonal in the
 wall direction (mirror rows: neighbour weight 2/Δ²), solved by a Thomas sweep whose
 factorisation is computed once (strictly diagonally dominant: no pivoting); all-periodic grids
-divide by the symbol.  Parallel: the owned blocks are gathered to every rank (MPI Allgatherv;
-the grids are small), every rank solves the whole field in the same way (identical results on
-all ranks, and the same as serial) and keeps its owned part.
+divide by the symbol.  Parallel, when only the wall direction is split among the ranks (the
+DMDA's choice for a slice or a 3D box on a few ranks): each rank transforms its own layers,
+an all-to-all hands every rank a share of the Fourier modes over all layers for the Thomas
+sweeps, and a second one brings the layers back (_ModeSplit).  Otherwise the owned blocks are
+gathered to every rank (MPI Allgatherv; the grids are small) and every rank solves the whole
+field (_Gather).  Either way each number is computed by the same operations as in serial, so
+the results are the same as serial, bit for bit.
 """
 import atexit
 
@@ -88,6 +92,68 @@ class _Gather:
         return full if self.serial else full[self.mine]
 
 
+class _ModeSplit:
+    """The wall direction split among the ranks (every other direction whole on each rank):
+    its own layers' Fourier modes (nz_local, M) ↔ all layers of a contiguous share of the M
+    modes (nz, M_r), by MPI Alltoallv of complex numbers."""
+
+    def __init__(self, grid, nmodes):
+        from mpi4py import MPI
+        self.mpi = grid.comm.tompi4py()
+        p, r = self.mpi.Get_size(), self.mpi.Get_rank()
+        zs, ze = (int(v) for v in grid.da.getRanges()[-1])
+        layers = self.mpi.allgather((zs, ze))
+        self.nz = int(grid.nnodes[-1])
+        self.zl = ze - zs
+        edges = [(nmodes * q) // p for q in range(p + 1)]
+        self.m0, self.m1 = edges[r], edges[r + 1]
+        self.mine = self.m1 - self.m0
+        shares = [edges[q + 1] - edges[q] for q in range(p)]
+        # forward: to rank q my layers × its modes; from rank q its layers × my modes
+        self.send_counts = np.array([self.zl * shares[q] for q in range(p)], dtype=np.int64)
+        self.recv_counts = np.array([(b - a) * self.mine for a, b in layers], dtype=np.int64)
+        self.send_displs = np.concatenate(([0], np.cumsum(self.send_counts)[:-1]))
+        self.recv_displs = np.concatenate(([0], np.cumsum(self.recv_counts)[:-1]))
+        self.edges, self.layers = edges, layers
+        self.send = np.empty(int(self.send_counts.sum()), dtype=np.complex128)
+        self.recv = np.empty(int(self.recv_counts.sum()), dtype=np.complex128)
+        self.modes = np.empty((self.nz, self.mine), dtype=np.complex128)
+        self.back = np.empty((self.zl, nmodes), dtype=np.complex128)
+        self.TYPE = MPI.C_DOUBLE_COMPLEX
+
+    def to_modes(self, local):
+        """local (zl, M), this rank's layers → (nz, M_r), all layers of this rank's modes."""
+        for q, (a, b) in enumerate(zip(self.edges, self.edges[1:])):
+            o = self.send_displs[q]
+            self.send[o:o + self.send_counts[q]] = local[:, a:b].ravel()
+        self.mpi.Alltoallv([self.send, self.send_counts, self.send_displs, self.TYPE],
+                           [self.recv, self.recv_counts, self.recv_displs, self.TYPE])
+        for q, (a, b) in enumerate(self.layers):
+            o = self.recv_displs[q]
+            self.modes[a:b] = self.recv[o:o + self.recv_counts[q]].reshape(b - a, self.mine)
+        return self.modes
+
+    def to_layers(self, modes):
+        """The inverse of to_modes."""
+        for q, (a, b) in enumerate(self.layers):
+            o = self.recv_displs[q]
+            self.recv[o:o + self.recv_counts[q]] = modes[a:b].ravel()
+        self.mpi.Alltoallv([self.recv, self.recv_counts, self.recv_displs, self.TYPE],
+                           [self.send, self.send_counts, self.send_displs, self.TYPE])
+        for q, (a, b) in enumerate(zip(self.edges, self.edges[1:])):
+            o = self.send_displs[q]
+            self.back[:, a:b] = self.send[o:o + self.send_counts[q]].reshape(self.zl, b - a)
+        return self.back
+
+
+def mode_split_applicable(grid):
+    """More than one rank, all of them along the last (wall) direction, and a direction to
+    transform: _ModeSplit serves the solve."""
+    procs = grid.da.getProcSizes()
+    return (grid.comm.getSize() > 1 and grid.dim > 1 and not grid.periodic[-1]
+            and all(int(q) == 1 for q in procs[:-1]))
+
+
 class FFTHelmholtz:
     """x = (I − α²L)⁻¹ b on the whole field (numpy, z, y, x order), exactly."""
 
@@ -134,6 +200,20 @@ class FFTHelmholtz:
             prev = cp[i]
         self.lower, self.w, self.cp = lower, w, cp
         self.nmodes = s.size
+        self._share = None  # this rank's modes' factors (solve_split)
+
+    def solve_split(self, b, split):
+        """solve() for this rank's layers b (zl, …) with the modes shared out by split."""
+        bh = np.ascontiguousarray(np.fft.rfftn(b, axes=self.axes))
+        shape = bh.shape
+        modes = split.to_modes(bh.reshape(shape[0], self.nmodes))
+        if self._share is None or self._share[0] != (split.m0, split.m1):
+            self._share = ((split.m0, split.m1),
+                           np.ascontiguousarray(self.w[:, split.m0:split.m1]),
+                           np.ascontiguousarray(self.cp[:, split.m0:split.m1]))
+        _thomas(modes, self.lower, self._share[1], self._share[2])
+        return np.fft.irfftn(split.to_layers(modes).reshape(shape), s=self.sizes,
+                             axes=self.axes)
 
     def solve(self, b):
         if not self.axes:                          # 1D column: Thomas alone
@@ -154,7 +234,9 @@ class FFTHelmholtzPC:
 
     def __init__(self, grid, alpha):
         self.solver = FFTHelmholtz(grid, alpha)
-        self.gather = _Gather(grid)
+        self.split = _ModeSplit(grid, self.solver.nmodes) if mode_split_applicable(grid) \
+            else None
+        self.gather = None if self.split else _Gather(grid)
         self.shape = grid.owned_shape
         self.inv_gamma = 1.0 / grid.owned(grid.gamma)
 
@@ -163,6 +245,9 @@ class FFTHelmholtzPC:
 
     def apply(self, pc, x, y):
         b = x.getArray(readonly=True).reshape(self.shape) * self.inv_gamma
+        if self.split:
+            y.getArray()[...] = self.solver.solve_split(b, self.split).ravel()
+            return
         sol = self.solver.solve(self.gather.all(b))
         y.getArray()[...] = self.gather.part(sol).ravel()
 

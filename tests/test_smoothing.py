@@ -426,12 +426,20 @@ def test_case_key(overrides, ok):
                                             ([96], [0])])
 @parallel_only
 def test_exact_parallel_matches_serial(cells, periodic, solver):
-    """fft: every rank solves the gathered field as one rank would (the same answer)."""
+    """fft: the same answer as one rank, bit for bit — with the modes shared out among the
+    ranks when only the wall direction is split (smoothing_fft._ModeSplit), else on the
+    gathered field."""
+    from hpm_petsc.smoothing_fft import mode_split_applicable
     grid = make_grid(cells, periodic)
     ref = make_grid(cells, periodic, comm=PETSc.COMM_SELF)
     results = []
     for g in (grid, ref):
         sm = HelmholtzSmoother(g, 0.45, solver=solver)
+        if solver == "fft" and g is grid:
+            split = sm.ksp.getPC().getPythonContext().split
+            assert (split is not None) == mode_split_applicable(grid)
+            assert mode_split_applicable(grid) == (len(cells) > 1 and all(
+                q == 1 for q in grid.da.getProcSizes()[:-1]))
         results.append(smooth(sm, g, hash_field(g)))
         sm.destroy()
     full = ref.owned(results[1])

@@ -36,6 +36,8 @@ class GridSection(Section):
     velocity_components: Optional[Literal[1, 2, 3]] = Field(
         None, description="velocity components: null = one per direction; 3 with 2 directions "
                           "= a 2.5D (x, z) slice with velocity (u, v, w)")
+    balance: bool = Field(False, description="split the vertical direction among the ranks by "
+                                             "the initial particles per layer, not by nodes")
 
     @property
     def dim(self):

@@ -34,6 +34,16 @@ def vertical_levels(c, dz, top):
     return z[z < (c.z_end if c.z_end is not None else top)], step
 
 
+def layer_weights(case):
+    """The lattice's particles per cell layer of the vertical direction (before any grid
+    exists: from the case alone), for Grid's balanced decomposition."""
+    g, c = case.grid, case.column
+    dz = (g.upper[-1] - g.lower[-1]) / g.cells[-1]
+    z, _ = vertical_levels(c, dz, g.upper[-1])
+    j = np.clip(np.floor((z - g.lower[-1]) / dz).astype(np.int64), 0, g.cells[-1] - 1)
+    return np.bincount(j, minlength=g.cells[-1]).astype(float)
+
+
 def _owned(coord, grid, a):
     """Mask of 1D coordinates whose cell (computed as kernels.owner_cells does) is this
     rank's in direction a."""
