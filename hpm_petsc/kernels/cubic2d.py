@@ -14,6 +14,7 @@ would assume no NaN/inf and break the checks).
 import numba
 import numpy as np
 
+from .bspline import SIXTH
 from .bspline import cubic_dweights as _dw
 from .bspline import cubic_weights as _w
 from .particle_mesh import _particle_stencil, _wants_kick
@@ -141,37 +142,59 @@ def _run_heat(theta, G, pi_now, pi_prev, n, k0, k1, amp):
         pi_prev[k] = pi_now[k]
 
 
+@numba.njit(inline="always", cache=True, fastmath=FAST)
+def _weighted(m0, m1, m2, m3):
+    """Σ_i W_ai m_i for a = 0 … 3, W_ai the coefficient of t^i in the cubic weight w_a
+    (the transpose of _monomial): the weights' sums from the moments Σ q t^i."""
+    return ((m0 - m3 + 3.0 * (m2 - m1)) * SIXTH, (4.0 * m0 - 6.0 * m2 + 3.0 * m3) * SIXTH,
+            (m0 + 3.0 * (m1 + m2 - m3)) * SIXTH, m3 * SIXTH)
+
+
 @numba.njit(inline="always", cache=True, fastmath=REDUCE)
 def _run_sums(Xf, mass, theta, scale, k0, k1, lo0, lo1, ih0, ih1):
     """Σ_k q_k ψ_a(x_k) ψ_b(z_k), q = m θ·scale, over k0 … k1 − 1 (one cell), as 16 numbers
-    (b-major): the deposit of a run of particles, vectorised (the sums reassociated)."""
-    a00 = a01 = a02 = a03 = a10 = a11 = a12 = a13 = 0.0
-    a20 = a21 = a22 = a23 = a30 = a31 = a32 = a33 = 0.0
+    (b-major): the deposit of a run of particles.  The loop sums the 16 moments
+    Σ q t_x^i t_z^j (vectorised, the sums reassociated; ≈ 30 flops a particle, not the
+    weights' 50), and the 16 node sums follow from them once per run (_weighted)."""
+    m00 = m01 = m02 = m03 = m10 = m11 = m12 = m13 = 0.0
+    m20 = m21 = m22 = m23 = m30 = m31 = m32 = m33 = 0.0
     for j in range(k0, k1):
         k = U(j)
         sx = (Xf[U(2) * k] - lo0) * ih0
         sz = (Xf[U(2) * k + U(1)] - lo1) * ih1
-        x0, x1, x2, x3 = _w(sx - np.floor(sx))
-        z0, z1, z2, z3 = _w(sz - np.floor(sz))
-        qk = mass[k] * theta[k] * scale
-        c0, c1, c2, c3 = qk * z0, qk * z1, qk * z2, qk * z3
-        a00 += c0 * x0
-        a01 += c0 * x1
-        a02 += c0 * x2
-        a03 += c0 * x3
-        a10 += c1 * x0
-        a11 += c1 * x1
-        a12 += c1 * x2
-        a13 += c1 * x3
-        a20 += c2 * x0
-        a21 += c2 * x1
-        a22 += c2 * x2
-        a23 += c2 * x3
-        a30 += c3 * x0
-        a31 += c3 * x1
-        a32 += c3 * x2
-        a33 += c3 * x3
-    return (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33)
+        tx = sx - np.floor(sx)
+        tz = sz - np.floor(sz)
+        tx2 = tx * tx
+        tx3 = tx2 * tx
+        q0 = mass[k] * theta[k] * scale
+        q1 = q0 * tz
+        q2 = q1 * tz
+        q3 = q2 * tz
+        m00 += q0  # m_ji = Σ q t_x^i t_z^j
+        m01 += q0 * tx
+        m02 += q0 * tx2
+        m03 += q0 * tx3
+        m10 += q1
+        m11 += q1 * tx
+        m12 += q1 * tx2
+        m13 += q1 * tx3
+        m20 += q2
+        m21 += q2 * tx
+        m22 += q2 * tx2
+        m23 += q2 * tx3
+        m30 += q3
+        m31 += q3 * tx
+        m32 += q3 * tx2
+        m33 += q3 * tx3
+    u00, u01, u02, u03 = _weighted(m00, m01, m02, m03)  # u_ja = Σ_k q t_z^j w_a(t_x)
+    u10, u11, u12, u13 = _weighted(m10, m11, m12, m13)
+    u20, u21, u22, u23 = _weighted(m20, m21, m22, m23)
+    u30, u31, u32, u33 = _weighted(m30, m31, m32, m33)
+    s00, s10, s20, s30 = _weighted(u00, u10, u20, u30)  # s_ba = Σ_k q w_b(t_z) w_a(t_x)
+    s01, s11, s21, s31 = _weighted(u01, u11, u21, u31)
+    s02, s12, s22, s32 = _weighted(u02, u12, u22, u32)
+    s03, s13, s23, s33 = _weighted(u03, u13, u23, u33)
+    return (s00, s01, s02, s03, s10, s11, s12, s13, s20, s21, s22, s23, s30, s31, s32, s33)
 
 
 @numba.njit(cache=True, fastmath=FAST)
@@ -417,40 +440,57 @@ def accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, 
     return -1
 
 @numba.njit(inline="always", cache=True, fastmath=FAST)
+def _monomial(f0, f1, f2, f3):
+    """The coefficients of 1, t, t², t³ in Σ_a f_a w_a(t), w_a the cubic weights of
+    bspline.stencil: w0 = (1 − t)³/6, w1 = (3t³ − 6t² + 4)/6, w2 = (−3t³ + 3t² + 3t + 1)/6,
+    w3 = t³/6."""
+    return ((f0 + 4.0 * f1 + f2) * SIXTH, (f2 - f0) * 0.5, (f0 - 2.0 * f1 + f2) * 0.5,
+            (f3 - f0 + 3.0 * (f1 - f2)) * SIXTH)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FAST)
 def _run_gather(Xf, theta, field, k0, k1, r, unx, lo0, lo1, ih0, ih1, g, Af, val):
     """accelerations_value's fast path for the particles k0 … k1 − 1, all in the cell whose
-    4×4 stencil starts at local index r: its 16 field values are loaded once, and the loop
-    over the particles has no indirect access, so LLVM vectorises it (AVX2 here).  Xf, Af:
-    X and A of shape (n, 2) seen flat (constant stride 2); val gets the values."""
+    4×4 stencil starts at local index r.  On one cell π*(x, z) = Σ_ba f_ba w_a(t_x) w_b(t_z)
+    is a bicubic polynomial: its 16 coefficients c_ji (of t_x^i t_z^j) are formed once per
+    run, and each particle evaluates it and its two derivatives by Horner's rule (≈ 40
+    flops, half of the weights' form; equal to it to ≈ 1e-15 of the field).  The loop over
+    the particles has no indirect access, so LLVM vectorises it (AVX2 here).  Xf, Af: X and
+    A of shape (n, 2) seen flat (constant stride 2); val gets the values."""
     r1 = r + unx
     r2 = r1 + unx
     r3 = r2 + unx
-    f00, f01, f02, f03 = field[r], field[r + U(1)], field[r + U(2)], field[r + U(3)]
-    f10, f11, f12, f13 = field[r1], field[r1 + U(1)], field[r1 + U(2)], field[r1 + U(3)]
-    f20, f21, f22, f23 = field[r2], field[r2 + U(1)], field[r2 + U(2)], field[r2 + U(3)]
-    f30, f31, f32, f33 = field[r3], field[r3 + U(1)], field[r3 + U(2)], field[r3 + U(3)]
+    a00, a01, a02, a03 = _monomial(field[r], field[r + U(1)], field[r + U(2)], field[r + U(3)])
+    a10, a11, a12, a13 = _monomial(field[r1], field[r1 + U(1)], field[r1 + U(2)],
+                                   field[r1 + U(3)])
+    a20, a21, a22, a23 = _monomial(field[r2], field[r2 + U(1)], field[r2 + U(2)],
+                                   field[r2 + U(3)])
+    a30, a31, a32, a33 = _monomial(field[r3], field[r3 + U(1)], field[r3 + U(2)],
+                                   field[r3 + U(3)])
+    c00, c10, c20, c30 = _monomial(a00, a10, a20, a30)  # c_ji: t_x^i t_z^j
+    c01, c11, c21, c31 = _monomial(a01, a11, a21, a31)
+    c02, c12, c22, c32 = _monomial(a02, a12, a22, a32)
+    c03, c13, c23, c33 = _monomial(a03, a13, a23, a33)
+    e20, e21, e22, e23 = 2.0 * c20, 2.0 * c21, 2.0 * c22, 2.0 * c23  # of ∂/∂t_z
+    e30, e31, e32, e33 = 3.0 * c30, 3.0 * c31, 3.0 * c32, 3.0 * c33
     for j in range(k0, k1):
         k = U(j)
         sx = (Xf[U(2) * k] - lo0) * ih0
         sz = (Xf[U(2) * k + U(1)] - lo1) * ih1
         tx = sx - np.floor(sx)
         tz = sz - np.floor(sz)
-        x0, x1, x2, x3 = _w(tx)
-        d0, d1, d2, d3 = _dw(tx)
-        z0, z1, z2, z3 = _w(tz)
-        e0, e1, e2, e3 = _dw(tz)
-        s0 = z0 * f00 + z1 * f10 + z2 * f20 + z3 * f30  # Σ_b ψ_b(z) f_ba
-        s1 = z0 * f01 + z1 * f11 + z2 * f21 + z3 * f31
-        s2 = z0 * f02 + z1 * f12 + z2 * f22 + z3 * f32
-        s3 = z0 * f03 + z1 * f13 + z2 * f23 + z3 * f33
-        t0 = e0 * f00 + e1 * f10 + e2 * f20 + e3 * f30  # Σ_b ∂ψ_b(z) f_ba
-        t1 = e0 * f01 + e1 * f11 + e2 * f21 + e3 * f31
-        t2 = e0 * f02 + e1 * f12 + e2 * f22 + e3 * f32
-        t3 = e0 * f03 + e1 * f13 + e2 * f23 + e3 * f33
+        p0 = c00 + tz * (c10 + tz * (c20 + tz * c30))  # the coefficient of t_x^i
+        p1 = c01 + tz * (c11 + tz * (c21 + tz * c31))
+        p2 = c02 + tz * (c12 + tz * (c22 + tz * c32))
+        p3 = c03 + tz * (c13 + tz * (c23 + tz * c33))
+        q0 = c10 + tz * (e20 + tz * e30)  # and of its t_z derivative
+        q1 = c11 + tz * (e21 + tz * e31)
+        q2 = c12 + tz * (e22 + tz * e32)
+        q3 = c13 + tz * (e23 + tz * e33)
         th = theta[k]
-        Af[U(2) * k] = -th * (d0 * s0 + d1 * s1 + d2 * s2 + d3 * s3) * ih0
-        Af[U(2) * k + U(1)] = -th * (x0 * t0 + x1 * t1 + x2 * t2 + x3 * t3) * ih1 - g
-        val[k] = x0 * s0 + x1 * s1 + x2 * s2 + x3 * s3
+        Af[U(2) * k] = -th * (p1 + tx * (2.0 * p2 + 3.0 * tx * p3)) * ih0
+        Af[U(2) * k + U(1)] = -th * (q0 + tx * (q1 + tx * (q2 + tx * q3))) * ih1 - g
+        val[k] = p0 + tx * (p1 + tx * (p2 + tx * p3))
 
 
 @numba.njit(inline="always", cache=True, fastmath=FAST)
