@@ -583,7 +583,7 @@ def test_cell_runs_partition_the_particles_by_cell():
     order = np.empty(n, dtype=np.int64)
     particle_mesh.cell_order(X, geo.lo, geo.inv_h, geo.cells, order)
     X = X[order].copy()
-    key, starts = np.empty(n, dtype=np.int64), np.empty(n + 1, dtype=np.int64)
+    key, starts = np.empty(n, dtype=np.int32), np.empty(n + 1, dtype=np.int64)
     m = cubic2d.cell_runs(X, *geo.args, key, starts)
     assert starts[0] == 0 and starts[m] == n and np.all(np.diff(starts[:m + 1]) > 0)
     s = np.stack([(X[:, a] - geo.lo[a]) * geo.inv_h[a] for a in range(2)], axis=1)
@@ -598,8 +598,9 @@ def test_cell_runs_partition_the_particles_by_cell():
             cell = first[k, 1] * geo.gm[0] + first[k, 0]
             assert np.all(key[k:e] == cell) and np.all(fast[k:e])
             assert e == n or not fast[e] or key[e] != cell  # maximal
-        else:
-            assert e == k + 1 and key[k] == -1 - k
+        else:  # a run of its own: a negative key that differs from its neighbours'
+            assert e == k + 1 and key[k] < 0
+            assert (k == 0 or key[k - 1] != key[k]) and (e == n or key[e] != key[k])
     assert sum(e - k for k, e in runs if fast[k]) == fast.sum()
 
 
@@ -610,7 +611,7 @@ def test_runs_that_do_not_describe_the_particles_are_refused():
     rng = np.random.default_rng(43)
     n = 300
     X = geo.lo + rng.uniform(0.2, 0.8, (n, 2)) * (geo.hi - geo.lo)
-    key, starts = np.empty(n, dtype=np.int64), np.empty(n + 1, dtype=np.int64)
+    key, starts = np.empty(n, dtype=np.int32), np.empty(n + 1, dtype=np.int64)
     m = cubic2d.cell_runs(X, *geo.args, key, starts)
     m_, th, A, V = np.ones(n), np.ones(n), np.zeros((n, 2)), np.zeros((n, 2))
     e, vm = np.zeros(0), np.array([0, 1])

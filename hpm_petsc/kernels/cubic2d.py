@@ -200,15 +200,17 @@ def _run_sums(Xf, mass, theta, scale, k0, k1, lo0, lo1, ih0, ih1):
 @numba.njit(cache=True, fastmath=FAST)
 def cell_runs(X, lo, inv_h, order, nnodes, periodic, gs, gm, key, starts):
     """The runs of consecutive particles in one cell, for deposit_cells and gather_cells:
-    key[k] = the local index of the first of particle k's 16 stencil nodes when its stencil
-    lies in the fast ranges (`_fast_range`: a function of its cell only), −1 − k otherwise
-    (near a wall, off the local array, not finite: a run of its own); starts[i] = the first
-    particle of run i, starts[m] = n.  Returns m.  Two passes, both without branches: the
-    keys (vectorised) and the run starts (a compaction).  key of n entries, starts of
-    n + 1."""
+    key[k] (int32) = the local index of the first of particle k's 16 stencil nodes when its
+    stencil lies in the fast ranges (`_fast_range`: a function of its cell only), −1 or −2
+    otherwise (alternating, so that such a particle — near a wall, off the local array, not
+    finite — is a run of its own); starts[i] = the first particle of run i, starts[m] = n.
+    Returns m.  Two passes, both without branches: the keys (vectorised) and the run starts
+    (a compaction).  key of n entries, starts of n + 1."""
     n = X.shape[0]
-    if X.shape[1] != 2 or key.shape[0] < n or starts.shape[0] < n + 1:
-        raise ValueError("cell_runs: X must be (n, 2), key of n entries, starts of n + 1")
+    if X.shape[1] != 2 or key.shape[0] < n or starts.shape[0] < n + 1 or \
+            gm[0] * gm[1] >= 2 ** 31:
+        raise ValueError("cell_runs: X must be (n, 2), key of n entries, starts of n + 1, "
+                         "the local grid below 2**31 nodes")
     ax, bx = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
     az, bz = _fast_range(nnodes[1], periodic[1], gs[1], gm[1])
     ox, oz, nx = 1 + gs[0], 1 + gs[1], gm[0]
@@ -219,7 +221,7 @@ def cell_runs(X, lo, inv_h, order, nnodes, periodic, gs, gm, key, starts):
         sz = (Xf[2 * j + 1] - lo1) * ih1
         fast = (sx >= ax) & (sx < bx) & (sz >= az) & (sz < bz)
         c = (int(np.floor(sz)) - oz) * nx + (int(np.floor(sx)) - ox)
-        key[j] = c if fast else -1 - j
+        key[j] = np.int32(c if fast else -1 - (j & 1))
     m = 0
     if n > 0:
         starts[0] = 0
@@ -246,36 +248,28 @@ def _run_bounds(key, starts, i, n, rmax):
     return k, e, r
 
 
-@numba.njit(cache=True, fastmath=FAST)
-def heat_all(theta, G, pi_now, pi_prev, amp):
-    """deposit_heated's θ update for every particle (vectorised, bit for bit the same) when
-    every P = 1.5 π_now − 0.5 π_prev is positive: returns True.  False, with nothing
-    written, if one is not."""
-    n = theta.shape[0]
-    if G.shape[0] != 2 * n or pi_now.shape[0] != n or pi_prev.shape[0] != n:
-        raise ValueError("heat_all: G of 2n entries, pi_now and pi_prev of n")
-    if not _heat_ok(pi_now, pi_prev, 0, n):
-        return False
-    _run_heat(theta, G, pi_now, pi_prev, n, 0, n, amp)
-    return True
-
-
 @numba.njit(cache=True, fastmath=REDUCE)
-def _deposit_runs(X, mass, theta, scale, lo, inv_h, order, nnodes, periodic, gs, gm, out, q,
-                  key, starts, m):
-    """out[i] += Σ_k m_k θ_k·scale ψ_i(X_k) over the runs: a run's 16 sums in one vectorised
-    loop (_run_sums, reassociated: the only sums in here), its cell's 16 nodes written once;
-    particles of no fast run one by one through deposit_heated (checked).  Returns −1 or
-    the first particle off the local grid."""
+def _deposit_runs(X, mass, theta, scale, G, pi_now, pi_prev, amp, heat, lo, inv_h, order,
+                  nnodes, periodic, gs, gm, out, q, key, starts, m):
+    """out[i] += Σ_k m_k θ_k·scale ψ_i(X_k) over the runs, with the midpoint heating's θ
+    update first when `heat`: a run's check that every P > 0 and its θ update (vectorised;
+    bit for bit deposit_heated's: the reassociation allowed here has no sum to reorder in
+    them — tested), then its 16 sums in one vectorised loop (_run_sums, reassociated) and its
+    cell's 16 nodes written once.  Particles of no fast run, and those of a run holding a
+    P ≤ 0, go one by one through deposit_heated (checked).  Returns −1 or the first particle
+    off the local grid or with P ≤ 0 (nothing written for it)."""
     n = X.shape[0]
     unx = U(gm[0])
     rmax = (gm[1] - 4) * gm[0] + gm[0] - 4
     lo0, lo1, ih0, ih1 = lo[0], lo[1], inv_h[0], inv_h[1]
     Xf = X.reshape(-1)
+    g2 = np.zeros(2)
     e0 = np.zeros(0)
     for i in range(m):
         k, e, r = _run_bounds(key, starts, i, n, rmax)
-        if r >= 0:
+        if r >= 0 and (not heat or _heat_ok(pi_now, pi_prev, k, e)):
+            if heat:
+                _run_heat(theta, G, pi_now, pi_prev, n, k, e, amp)
             S = _run_sums(Xf, mass, theta, scale, k, e, lo0, lo1, ih0, ih1)
             ur = U(r)
             for b in range(4):
@@ -285,9 +279,18 @@ def _deposit_runs(X, mass, theta, scale, lo, inv_h, order, nnodes, periodic, gs,
                 out[ur + U(3)] += S[4 * b + 3]
                 ur += unx
             continue
-        for j in range(k, e):
-            if deposit_heated(X[j:j + 1], mass[j:j + 1], theta[j:j + 1], scale, e0, e0, e0,
-                              0.0, lo, inv_h, order, nnodes, periodic, gs, gm, out, q) >= 0:
+        for j in range(k, e):  # one by one: checked, the first bad one reported
+            if heat:
+                g2[0] = G[j]
+                g2[1] = G[n + j]
+                bad = deposit_heated(X[j:j + 1], mass[j:j + 1], theta[j:j + 1], scale, g2,
+                                     pi_now[j:j + 1], pi_prev[j:j + 1], amp, lo, inv_h, order,
+                                     nnodes, periodic, gs, gm, out, q)
+            else:
+                bad = deposit_heated(X[j:j + 1], mass[j:j + 1], theta[j:j + 1], scale, e0, e0,
+                                     e0, 0.0, lo, inv_h, order, nnodes, periodic, gs, gm, out,
+                                     q)
+            if bad >= 0:
                 return j
     return -1
 
@@ -296,21 +299,15 @@ def _deposit_runs(X, mass, theta, scale, lo, inv_h, order, nnodes, periodic, gs,
 def deposit_cells(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order, nnodes,
                   periodic, gs, gm, out, q, key, starts, m):
     """deposit_heated (same contract; the deposit's sums in another order) over the runs of
-    cell_runs: the θ update of every particle first (heat_all, vectorised), then each run's
-    16 sums in one vectorised loop with the cell's 16 nodes written once (_deposit_runs).
-    If some P ≤ 0, deposit_heated itself does the whole deposit (it reports the first such
-    particle with nothing written for it).  X C-contiguous (n, 2), θ of n entries
-    (`deposit_mass_theta` checks)."""
+    cell_runs (_deposit_runs: one pass, the heating's θ update run by run with the run's
+    deposit).  X C-contiguous (n, 2), θ of n entries (`deposit_mass_theta` checks)."""
     n = X.shape[0]
     if X.shape[1] != 2 or theta.shape[0] != n or mass.shape[0] != n or key.shape[0] < n:
         raise ValueError("deposit_cells: X must be (n, 2), mass, theta and key of n")
     _check_size(out, gm)
-    if G.shape[0] == 2 * n and pi_now.shape[0] == n and pi_prev.shape[0] == n:
-        if not heat_all(theta, G, pi_now, pi_prev, amp):
-            return deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h,
-                                  order, nnodes, periodic, gs, gm, out, q)
-    return _deposit_runs(X, mass, theta, scale, lo, inv_h, order, nnodes, periodic, gs, gm,
-                         out, q, key, starts, m)
+    heat = G.shape[0] == 2 * n and pi_now.shape[0] == n and pi_prev.shape[0] == n
+    return _deposit_runs(X, mass, theta, scale, G, pi_now, pi_prev, amp, heat, lo, inv_h,
+                         order, nnodes, periodic, gs, gm, out, q, key, starts, m)
 
 
 class CellRuns:
@@ -319,7 +316,7 @@ class CellRuns:
     gather, at the same positions; `forget` after that."""
 
     def __init__(self):
-        self.key = np.empty(0, dtype=np.int64)
+        self.key = np.empty(0, dtype=np.int32)
         self.starts = np.zeros(1, dtype=np.int64)
         self.m = 0
         self._tag = None
@@ -327,7 +324,7 @@ class CellRuns:
     def compute(self, X, lo, inv_h, order, nnodes, periodic, gs, gm):
         n = X.shape[0]
         if self.key.shape[0] < n:
-            self.key = np.empty(n, dtype=np.int64)
+            self.key = np.empty(n, dtype=np.int32)
             self.starts = np.empty(n + 1, dtype=np.int64)
         self.m = cell_runs(X, lo, inv_h, order, nnodes, periodic, gs, gm, self.key,
                            self.starts)
@@ -449,14 +446,14 @@ def _monomial(f0, f1, f2, f3):
 
 
 @numba.njit(inline="always", cache=True, fastmath=FAST)
-def _run_gather(Xf, theta, field, k0, k1, r, unx, lo0, lo1, ih0, ih1, g, Af, val):
+def _run_gather(Xf, theta, field, k0, k1, r, unx, lo0, lo1, ih0, ih1, g, Af, val, want):
     """accelerations_value's fast path for the particles k0 … k1 − 1, all in the cell whose
     4×4 stencil starts at local index r.  On one cell π*(x, z) = Σ_ba f_ba w_a(t_x) w_b(t_z)
     is a bicubic polynomial: its 16 coefficients c_ji (of t_x^i t_z^j) are formed once per
     run, and each particle evaluates it and its two derivatives by Horner's rule (≈ 40
     flops, half of the weights' form; equal to it to ≈ 1e-15 of the field).  The loop over
     the particles has no indirect access, so LLVM vectorises it (AVX2 here).  Xf, Af: X and
-    A of shape (n, 2) seen flat (constant stride 2); val gets the values."""
+    A of shape (n, 2) seen flat (constant stride 2); val gets the values when `want`."""
     r1 = r + unx
     r2 = r1 + unx
     r3 = r2 + unx
@@ -490,7 +487,8 @@ def _run_gather(Xf, theta, field, k0, k1, r, unx, lo0, lo1, ih0, ih1, g, Af, val
         th = theta[k]
         Af[U(2) * k] = -th * (p1 + tx * (2.0 * p2 + 3.0 * tx * p3)) * ih0
         Af[U(2) * k + U(1)] = -th * (q0 + tx * (q1 + tx * (q2 + tx * q3))) * ih1 - g
-        val[k] = p0 + tx * (p1 + tx * (p2 + tx * p3))
+        if want:
+            val[k] = p0 + tx * (p1 + tx * (p2 + tx * p3))
 
 
 @numba.njit(inline="always", cache=True, fastmath=FAST)
@@ -511,8 +509,9 @@ def gather_cells(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
     vmap (0, 1) (its kick is then vectorised too), else empty (`gather` checks)."""
     n = X.shape[0]
     if X.shape[1] != 2 or A.shape[0] != n or A.shape[1] != 2 or theta.shape[0] < n or \
-            key.shape[0] < n or val.shape[0] != n:
-        raise ValueError("gather_cells: X, A must be (n, 2), theta, key and val of n")
+            key.shape[0] < n:
+        raise ValueError("gather_cells: X, A must be (n, 2), theta and key of n")
+    want = val.shape[0] == n
     kick = _wants_kick(V, vmap, n, 2)
     flat_kick = kick and Vf.shape[0] == 2 * n and V.shape[1] == 2 and vmap[0] == 0 and \
         vmap[1] == 1
@@ -525,12 +524,13 @@ def gather_cells(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
     for i in range(m):
         k, e, r = _run_bounds(key, starts, i, n, rmax)
         if r >= 0:
-            _run_gather(Xf, theta, field, k, e, U(r), unx, lo0, lo1, ih0, ih1, g, Af, val)
+            _run_gather(Xf, theta, field, k, e, U(r), unx, lo0, lo1, ih0, ih1, g, Af, val, want)
         else:  # near a wall, outside the local array or not finite: one by one, checked
             for j in range(k, e):
                 if accelerations_value(X[j:j + 1], field, theta[j:j + 1], g, lo, inv_h, order,
-                                       nnodes, periodic, gs, gm, A[j:j + 1], val[j:j + 1],
-                                       V[:0], 0.0, vmap) >= 0:
+                                       nnodes, periodic, gs, gm, A[j:j + 1],
+                                       val[j:j + 1] if want else val[:0], V[:0], 0.0,
+                                       vmap) >= 0:
                     return j
         if flat_kick:
             _run_kick2(Vf, Af, h, k, e)
@@ -541,31 +541,27 @@ def gather_cells(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm,
     return -1
 
 
-_VALUES = [np.zeros(0)]  # gather's reused buffer for the values nobody asked for
 _NO_FLAT = np.zeros(0)
 
 
 def accelerations_runs(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
                        val, V, h, vmap, runs=None):
     """gather_cells over runs computed here, or over `runs` (a CellRuns) if they describe X
-    (the deposit of the same force evaluation computed them).  X, A: C-contiguous (n, 2)."""
+    (the deposit of the same force evaluation computed them).  X, A: C-contiguous (n, 2).
+    Values are written only when val has n entries (nothing is stored for nobody)."""
     n = X.shape[0]
-    if val.shape[0] != n:
-        if _VALUES[0].shape[0] < n:
-            _VALUES[0] = np.empty(n)
-        val = _VALUES[0][:n]
     flat = V.shape == (n, 2) and V.flags.c_contiguous and vmap.shape[0] == 2
     Vf = V.reshape(-1) if flat else _NO_FLAT
     r = _runs_for(X, runs, (lo, inv_h, order, nnodes, periodic, gs, gm), True)
     return gather_cells(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
-                        val, V, h, vmap, Vf, r.key, r.starts, r.m)
+                        val if val.shape[0] == n else _NO_FLAT, V, h, vmap, Vf, r.key,
+                        r.starts, r.m)
 
 
 def gather(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A, val, V, h, vmap,
            runs=None):
     """accelerations_value's entry in the kernel set: accelerations_runs on C-contiguous X and
-    A (the swarm's fields), accelerations_value otherwise.  Values not wanted go to a buffer
-    kept between calls (not a fresh allocation every step)."""
+    A (the swarm's fields), accelerations_value otherwise."""
     if X.flags.c_contiguous and A.flags.c_contiguous and X.ndim == 2 and X.shape[1] == 2:
         return accelerations_runs(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs,
                                   gm, A, val, V, h, vmap, runs)
