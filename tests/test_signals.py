@@ -179,11 +179,12 @@ def _resume_matches(tmp_path, out, restart, k, ranks):
 @pytest.mark.serial
 def test_sigterm_to_mpiexec_checkpoints_and_resumes(tmp_path):
     """Acceptance 5: SIGTERM to `mpiexec -n 2` at a random step: checkpoint and output written
-    (the ranks have odls_base_sigkill_timeout = 1 s, OpenMPI's default, after the SIGTERM
-    reaches them), mpiexec's own status 1 (OpenMPI: see the module docstring), and the resumed
-    run equal to the uninterrupted one bit for bit."""
+    (the ranks have odls_base_sigkill_timeout after the SIGTERM reaches them: 3 s here, as the
+    README advises raising it; OpenMPI's default 1 s was too short once, on a machine loaded
+    by other work), mpiexec's own status 1 (OpenMPI: see the module docstring), and the
+    resumed run equal to the uninterrupted one bit for bit."""
     out = tmp_path / "run"
-    proc = _start(out, ranks=2)
+    proc = _start(out, ranks=2, env={"OMPI_MCA_odls_base_sigkill_timeout": "3"})
     try:
         _wait_until_stepping(proc, out)
         proc.send_signal(signal.SIGTERM)
