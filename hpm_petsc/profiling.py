@@ -28,8 +28,15 @@ class Timers:
             self.totals[name] += time.perf_counter() - t0
             ev.end()
 
-    def report(self):
-        return {k: round(v, 6) for k, v in self.totals.items() if v > 0.0}
+    def report(self, since=None):
+        """Seconds per stage (those that ran); since: a snapshot() taken earlier, to report
+        only what ran after it (e.g. the time loop without the set-up)."""
+        base = since or {}
+        return {k: round(v - base.get(k, 0.0), 6) for k, v in self.totals.items()
+                if v - base.get(k, 0.0) > 0.0}
+
+    def snapshot(self):
+        return dict(self.totals)
 
 
 @contextmanager

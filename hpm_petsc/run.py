@@ -265,6 +265,7 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
     stop = StopRequests(mpi)
     progress = Progress(case.output.progress, mpi.rank, steps, n0, say, t_start)
     t_loop = time.perf_counter()
+    before_loop = timers.snapshot()
     failure = None
     with stop:  # the handlers stay until the output is written
         try:
@@ -298,6 +299,7 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
             summary["error"] = str(exc)
             failure = exc
         loop_time = time.perf_counter() - t_loop
+        loop_stages = timers.report(since=before_loop)
         steps_done = n + 1 if failure is None else failure.step - 1
         progress.finish(steps_done, steps_done * dt)
         with stage("output"), timers("output"):
@@ -312,6 +314,7 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
         summary.update(
             steps=steps_done, wall_time_s=time.perf_counter() - t_start,
             time_per_step_s=loop_time / max(steps_done - n0, 1), stage_times_s=timers.report(),
+            loop_stage_times_s=loop_stages,
             energy_initial=e0, energy_balanced=run.reference_energy,
             energy_scale=scale, energy_rel_error_max=err_max / scale if scale else 0.0,
             particles_final=run.particles.global_size, mass_initial=mass0,

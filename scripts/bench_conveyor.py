@@ -60,7 +60,8 @@ def run_case(np_, steps, config, out, extra=()):
                 kinetic_energy_ratio=s["kinetic_energy_final"] / max(s["kinetic_energy_max"],
                                                                      1e-300),
                 splitting=s.get("heating_splitting"), solver=s.get("smoother_solver"),
-                stage_ms_per_step={k: 1e3 * v / steps for k, v in s["stage_times_s"].items()},
+                stage_ms_per_step={k: 1e3 * v / steps for k, v in
+                                   s.get("loop_stage_times_s", s["stage_times_s"]).items()},
                 smoother_iterations_last=s.get("smoother_iterations_last"))
 
 

@@ -197,6 +197,12 @@ def test_overrides_reach_the_run_and_log_view(tmp_path):
                 "energy_rel_error_max", "petsc_version"):
         assert key in s
     assert {"deposit", "gather", "push", "exner"} <= set(s["stage_times_s"])
+    # the time loop's share: every stage that ran in the loop, none longer than in the run,
+    # the deposit shorter (the set-up deposits too: initial state, balance correction)
+    loop = s["loop_stage_times_s"]
+    assert {"deposit", "gather", "push", "exner"} <= set(loop)
+    assert all(0.0 < loop[k] <= s["stage_times_s"][k] for k in loop)
+    assert loop["deposit"] < s["stage_times_s"]["deposit"]
     assert "hpm_deposit" in res.stdout and "hpm_gather" in res.stdout  # -log_view events
     assert (out / "particles_final.h5").exists() and (out / "diagnostics.h5").exists()
 
