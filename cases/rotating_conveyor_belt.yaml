@@ -14,7 +14,7 @@ grid:
 physics: {g: 1.0, cp: 1.0, R: 1.0, kappa: 1.0, p0: 1.0}
 rotation: {f0: 1.0}
 column: {pi_offset: 10.0, z_min: 0.25, z_start: 0.5, spacing: 0.5, per_cell: 2, z_end: 6.1087}
-smoothing: {alpha: 0.3927, levels: 3, rtol: 1.0e-10}
+smoothing: {alpha: 0.3927, levels: 3, rtol: 1.0e-10, solver: fft}  # exact; mg: 24.0 → 17.7 ms/step at 2 ranks
 heating:
   Q0: 1.0
   sigma: 0.5

@@ -696,3 +696,46 @@ def test_outside_indices_lists_exactly_the_particles_owned_elsewhere(d):
     assert np.array_equal(idx[:c], np.flatnonzero(~inside))
     Xin = np.ascontiguousarray(X[inside])
     assert particle_mesh.outside_indices(Xin, lo, inv_h, cells, per, first, last, idx) == 0
+
+
+@pytest.mark.parametrize("sort", [False, True])
+def test_cell_runs_gather_3d_equals_the_per_particle_gather(sort):
+    """cubic3d.gather (the 3D kernel set's gather: a cell's 64 field values loaded once for
+    the consecutive particles in that cell, vectorised) gives the per-particle
+    accelerations_value's A, values and kick to an ulp, walls included (those particles take
+    the checked path), in any order and sorted by cell; runs of other particles are not
+    reused, and an off-grid particle is reported."""
+    geo = Geo([6, 5, 7], [1, 1, 0], 3)
+    rng = np.random.default_rng(59)
+    n = 3000
+    X = geo.lo + rng.uniform(0.0, 1.0, (n, 3)) * (geo.hi - geo.lo)
+    X[:200, 2] = geo.lo[2] + rng.uniform(0.0, 1.5, 200) * geo.h[2]    # near the floor
+    X[200:400, 2] = geo.hi[2] - rng.uniform(0.0, 1.5, 200) * geo.h[2]  # and the lid
+    if sort:
+        order = np.empty(n, dtype=np.int64)
+        assert particle_mesh.cell_order(X, geo.lo, geo.inv_h, geo.cells, order)
+        X = X[order].copy()
+    loc = rng.normal(size=int(np.prod(geo.gm)))
+    theta = rng.uniform(1.0, 2.0, n)
+    vmap = np.array([0, 1, 2], dtype=np.int64)
+    V = rng.normal(size=(n, 3))
+    args = (geo.lo, geo.inv_h, 3, geo.nnodes, geo.periodic, geo.gs, geo.gm)
+    A1, A2, v1, v2, V1, V2 = (np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
+                              V.copy(), V.copy())
+    runs = cubic3d.CellRuns3()
+    assert cubic3d.gather(X, loc, theta, G, *args, A1, v1, V1, 0.05, vmap, runs=runs) == -1
+    assert cubic3d.accelerations_value(X, loc, theta, G, *args, A2, v2, V2, 0.05, vmap) == -1
+    assert runs.describe(X, geo.gm) and (runs.m < n // 2 if sort else runs.m > 0.9 * n)
+    assert np.abs(A1 - A2).max() <= 2e-15 * np.abs(A2).max()
+    assert np.abs(v1 - v2).max() <= 2e-15 * np.abs(v2).max()
+    assert np.abs(V1 - V2).max() <= 2e-15 * np.abs(V2).max()
+    assert kernel_set(3, 3).accelerations_value is cubic3d.gather
+    Y = X[::-1].copy()  # other particles: the runs are found again
+    A3, A4 = np.zeros((n, 3)), np.zeros((n, 3))
+    e, e1 = np.zeros(0), np.zeros((0, 1))
+    assert cubic3d.gather(Y, loc, theta[::-1].copy(), G, *args, A3, e, e1, 0.0, vmap[:0],
+                          runs=runs) == -1
+    cubic3d.accelerations_value(Y, loc, theta[::-1].copy(), G, *args, A4, e, e1, 0.0, vmap[:0])
+    assert np.abs(A3 - A4).max() <= 2e-15 * np.abs(A4).max()
+    X[1500] = geo.hi + 1.0
+    assert cubic3d.gather(X, loc, theta, G, *args, A1, v1, V1, 0.05, vmap) == 1500

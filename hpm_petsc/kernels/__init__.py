@@ -42,8 +42,8 @@ _FAST = {
                       cubic2d.gather, cubic2d.deposit_mass_theta, cubic2d.CellRuns),
     (3, 3): KernelSet(cubic3d.deposit, cubic3d.accelerations, cubic3d.interpolate,
                       particle_mesh.gather_gradient, particle_mesh.second_z,
-                      cubic3d.accelerations_value,
-                      composed_deposit_heated(cubic3d.deposit)),
+                      cubic3d.gather, composed_deposit_heated(cubic3d.deposit),
+                      cubic3d.CellRuns3),
 }
 
 

@@ -315,7 +315,8 @@ class CellRuns:
     evaluation (physics/hpm.py) computes them in its deposit and uses them again in its
     gather, at the same positions; `forget` after that."""
 
-    def __init__(self):
+    def __init__(self, finder=None):
+        self.finder = finder or cell_runs  # cell_runs (d = 2) or cubic3d.cell_runs3
         self.key = np.empty(0, dtype=np.int32)
         self.starts = np.zeros(1, dtype=np.int64)
         self.m = 0
@@ -326,8 +327,8 @@ class CellRuns:
         if self.key.shape[0] < n:
             self.key = np.empty(n, dtype=np.int32)
             self.starts = np.empty(n + 1, dtype=np.int64)
-        self.m = cell_runs(X, lo, inv_h, order, nnodes, periodic, gs, gm, self.key,
-                           self.starts)
+        self.m = self.finder(X, lo, inv_h, order, nnodes, periodic, gs, gm, self.key,
+                             self.starts)
         self._tag = (X.ctypes.data, n, gm.tobytes())
         return self
 

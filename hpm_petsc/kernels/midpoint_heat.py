@@ -113,9 +113,10 @@ def heat_update(theta, G, pi_now, pi_prev, amp):
 
 def composed_deposit_heated(deposit):
     """deposit_heated (cubic2d.deposit_heated's contract) composed of heat_update, q = mθ·scale
-    and `deposit`: for the kernel sets without a fused one.  q: a buffer of n entries."""
+    and `deposit`: for the kernel sets without a fused one.  q: a buffer of n entries; runs
+    (the cell runs of a kernel set with them) is not used: the gather finds its own."""
     def deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order,
-                       nnodes, periodic, gs, gm, out, q):
+                       nnodes, periodic, gs, gm, out, q, runs=None):
         n = X.shape[0]
         if G.shape[0] == 2 * n and pi_now.shape[0] == n and pi_prev.shape[0] == n:
             k = heat_update(theta, G, pi_now, pi_prev, amp)
