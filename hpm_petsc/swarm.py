@@ -139,7 +139,8 @@ class Particles:
 
     def sort_by_cell(self):
         """Reorder this rank's particles by cell (kernels.particle_mesh.cell_order, stable), every
-        field alike: the cubic 2D gather then runs cell by cell (cubic2d.accelerations_runs).
+        field alike: the cubic gathers and the 2D deposit then run cell by cell (cubic2d.cell_runs,
+        cubic3d.cell_runs3).
         Local: no communication, no change of any particle's values.  Returns whether the
         order changed."""
         n = self.local_size

@@ -20,8 +20,10 @@ particle_mesh.py):
 each returning −1 or the index of the first particle it could not handle (nothing written
 for it).  `runs`, where not None, makes the buffers a force evaluation passes as `runs=` to
 its deposit_heated and then to its accelerations_value at the same positions: the particles'
-runs by cell are found once (cubic2d.cell_runs) and serve both.  Cubic splines in 2D and 3D get the unrolled fast paths (cubic2d, cubic3d);
-the 2D cubic set has a fused deposit_heated, the others compose it (midpoint_heat).
+runs by cell are found once (cubic2d.cell_runs in the 2D deposit) and serve both; the 3D
+deposit ignores them and the 3D gather finds its own (cubic3d.cell_runs3).  Cubic splines in
+2D and 3D get the unrolled fast paths (cubic2d, cubic3d); the 2D cubic set has a fused
+deposit_heated, the others compose it (midpoint_heat).
 """
 from collections import namedtuple
 

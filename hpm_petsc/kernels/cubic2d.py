@@ -217,11 +217,19 @@ def cell_runs(X, lo, inv_h, order, nnodes, periodic, gs, gm, key, starts):
     lo0, lo1, ih0, ih1 = lo[0], lo[1], inv_h[0], inv_h[1]
     Xf = X.reshape(-1)
     for j in range(n):
-        sx = (Xf[2 * j] - lo0) * ih0
-        sz = (Xf[2 * j + 1] - lo1) * ih1
+        k = U(j)
+        sx = (Xf[U(2) * k] - lo0) * ih0
+        sz = (Xf[U(2) * k + U(1)] - lo1) * ih1
         fast = (sx >= ax) & (sx < bx) & (sz >= az) & (sz < bz)
         c = (int(np.floor(sz)) - oz) * nx + (int(np.floor(sx)) - ox)
-        key[j] = np.int32(c if fast else -1 - (j & 1))
+        key[k] = np.int32(c if fast else -1 - (j & 1))
+    return _run_starts(key, starts, n)
+
+
+@numba.njit(inline="always", cache=True)
+def _run_starts(key, starts, n):
+    """starts[i] = the first particle of run i (a run: consecutive equal keys), starts[m] = n;
+    returns m.  A compaction without branches (cell_runs, cubic3d.cell_runs3)."""
     m = 0
     if n > 0:
         starts[0] = 0
@@ -344,9 +352,11 @@ class CellRuns:
 _RUNS = CellRuns()  # the kernels' own, when the caller brings none
 
 
-def _runs_for(X, runs, geometry, reuse):
+def _runs_for(X, runs, geometry, reuse, own=_RUNS):
+    """`runs` if `reuse` and they describe X, else runs computed now (into `runs`, or into
+    the kernels' own `own` when the caller brings none)."""
     if runs is None:
-        runs = _RUNS
+        runs = own
     elif reuse and runs.describe(X, geometry[-1]):
         return runs
     return runs.compute(X, *geometry)

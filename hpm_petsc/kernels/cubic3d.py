@@ -11,7 +11,8 @@ import numpy as np
 
 from .bspline import cubic_dweights as _dw
 from .bspline import cubic_weights as _w
-from .cubic2d import FAST, U, CellRuns, _check_size, _fast_range, _first
+from .cubic2d import (_NO_FLAT, FAST, U, CellRuns, _check_size, _fast_range, _first,
+                      _run_bounds, _run_starts, _runs_for)
 from .particle_mesh import _particle_stencil, _wants_kick
 
 
@@ -233,15 +234,7 @@ def cell_runs3(X, lo, inv_h, order, nnodes, periodic, gs, gm, key, starts):
         c = (int(np.floor(sz)) - oz) * nxy + (int(np.floor(sy)) - oy) * nx + \
             (int(np.floor(sx)) - ox)
         key[k] = np.int32(c if fast else -1 - (j & 1))
-    m = 0
-    if n > 0:
-        starts[0] = 0
-        m = 1
-    for j in range(1, n):
-        starts[m] = j
-        m += 1 if key[j] != key[j - 1] else 0
-    starts[m] = n
-    return m
+    return _run_starts(key, starts, n)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FAST)
@@ -373,13 +366,7 @@ def gather_cells3(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
     Xf = X.reshape(-1)
     Af = A.reshape(-1)
     for i in range(m):
-        k = starts[i]
-        e = starts[i + 1]
-        if not (0 <= k and k < e and e <= n):
-            raise ValueError("cell runs do not describe these particles")
-        r = key[k]
-        if r > rmax:
-            raise ValueError("cell runs do not describe this grid")
+        k, e, r = _run_bounds(key, starts, i, n, rmax)
         if r >= 0:
             _run_gather3(Xf, theta, field, U(r), U(nx), U(nxy), k, e, lo0, lo1, lo2, ih0, ih1,
                          ih2, g, Af, val, want)
@@ -408,7 +395,6 @@ class CellRuns3(CellRuns):
 
 
 _RUNS3 = CellRuns3()
-_NO_FLAT = np.zeros(0)
 
 
 def gather(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A, val, V, h, vmap,
@@ -420,8 +406,7 @@ def gather(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A, va
     if not (X.flags.c_contiguous and A.flags.c_contiguous and X.ndim == 2 and X.shape[1] == 3):
         return accelerations_value(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs,
                                    gm, A, val, V, h, vmap)
-    if runs is None or not runs.describe(X, gm):
-        runs = (runs or _RUNS3).compute(X, lo, inv_h, order, nnodes, periodic, gs, gm)
+    runs = _runs_for(X, runs, (lo, inv_h, order, nnodes, periodic, gs, gm), True, _RUNS3)
     flat = V.shape == (n, 3) and V.flags.c_contiguous and vmap.shape[0] == 3
     return gather_cells3(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm, A,
                          val if val.shape[0] == n else _NO_FLAT, V, h, vmap,
