@@ -22,6 +22,12 @@ RUNS = [
     ("inertial_oscillation_small.yaml", []),
     ("beta_plane_small.yaml", []),
     ("rotating_conveyor_belt_small.yaml", []),
+    # the paths the runs above miss: the 1D tridiagonal smoother, the Strang heating's π*
+    # gathers in 1D and 3D, the 2.5D slice's midpoint heating exponents
+    ("hydrostatic_column_perturbed.yaml", ["-smoothing_alpha", "0.1", "-smoothing_solver", "fft"]),
+    ("column_probe_heating.yaml", ["-heating_splitting", "strang"]),
+    ("rotating_conveyor_belt_small.yaml", ["-heating_splitting", "strang"]),
+    ("geostrophic_heating_small.yaml", []),
 ]
 # the §2 model problems (their own schema: no time_steps; one ε, no plots)
 ADIABATIC = ["-physics_eps_list", "[0.1]", "-output_plot", "false"]
@@ -30,11 +36,35 @@ RUNS += [("two_oscillators.yaml", ADIABATIC + ["-integrator_name", name])
 RUNS += [("slow_fast.yaml", ADIABATIC), ("varying_oscillator.yaml", ADIABATIC)]
 
 
+def direct_calls():
+    """Kernels no single-rank case reaches (the migration's test runs only on more than one
+    rank) and the reference kernels the tests compare the fused ones against: one call each
+    with the argument types the engine and the tests use (float64, C-contiguous (n, 2); int64
+    index arrays).  Types decide numba's specialisation, not sizes."""
+    import numpy as np
+    from .kernels import particle_mesh as pm
+    from .kernels import push
+    i8 = lambda *v: np.array(v, dtype=np.int64)  # noqa: E731
+    pm.outside_indices(np.zeros((4, 2)), np.zeros(2), np.ones(2), i8(4, 4), i8(1, 0),
+                       i8(0, 0), i8(2, 4), np.zeros(4, dtype=np.int64))
+    X, V, A = np.full((4, 2), 0.5), np.zeros((4, 2)), np.zeros((4, 2))
+    lo, hi, per = np.zeros(2), np.ones(2), i8(1, 0)
+    pm.kick(V, A, 0.1)
+    pm.drift(X, V, 0.1, lo, hi, per)
+    pm.kick_drift(X, V, A, 0.1, 0.1, lo, hi, per)
+    push.drift(X, V, 0.1, lo, hi, per, i8(0, 1))
+
+
 def main():
     import pathlib
     import subprocess
     cases = pathlib.Path(__file__).resolve().parents[1] / "cases"
     failed = 0
+    try:
+        direct_calls()
+    except Exception as exc:  # a warm-up failure must not stop the set-up
+        failed += 1
+        print(f"hpm_petsc.warmup: direct kernel calls: {exc!r}", file=sys.stderr)
     with tempfile.TemporaryDirectory() as tmp:
         for k, (case, extra) in enumerate(RUNS):
             quiet = QUIET if extra[:1] != ADIABATIC[:1] else []

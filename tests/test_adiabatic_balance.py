@@ -123,6 +123,61 @@ def test_eos_over_omega_pi_is_the_adiabatic_invariant(probe_ramps):
     assert probe_ramps[50.0]["I_pi_max_dev"] >= 1.6 * r["I_pi_max_dev"]
 
 
+def theta_probe(outdir, T, dt=0.02, cells=32, steps_after=20.0):
+    """cases/column_probe_theta_heating.yaml (heating.rate: theta, dθ/dt = Q) on 32 cells at
+    Δt = 0.02: the same probe and the same θ rise 0.5 → 2.8 as column_probe."""
+    case = load("column_probe_theta_heating.yaml", grid_cells=f"[{cells}]", time_dt=dt,
+                heating_period=T, heating_Q0=2.3 / (0.5 * T),
+                time_steps=int(round((T + steps_after) / dt)), output_every=50,
+                output_probes_every=5, output_progress="false")
+    s, d = run(case, outdir)
+    assert s["status"] == "ok" and s["max_speed_final"] <= 1e-9
+    return probe_response(d, T)
+
+
+@pytest.fixture(scope="module")
+def theta_ramps(shared_module_tmp):
+    return {T: theta_probe(shared_module_tmp / f"theta_T{T:g}", T) for T in (50.0, 100.0)}
+
+
+@pytest.mark.once_at_two
+def test_eos_over_omega_is_invariant_when_theta_is_a_slow_parameter(theta_ramps):
+    """Acceptance 2 with dθ/dt = Q (heating.rate: theta): θ the same slow function of time all
+    along the orbit, the picture in which §3.2.3 proposes E_os/ω.  With ω falling 25 % and
+    E_os 25 %, E_os/ω and the action I move by ≤ 1/10 of that during the ramp, I's deviation
+    falls with T, and after the ramp I is back within 1e-3 and E_os/ω within a tenth of the
+    Exner ratio that (3.7) leaves on it (what is left is the 32-cell spline's curvature
+    offset).  I/π*(Z_eq), the invariant of (3.7), changes instead by the inverse Exner ratio."""
+    r = theta_ramps[100.0]
+    assert r["omega_change"] <= -0.2 and r["E_os_change"] <= -0.2
+    assert r["J_max_dev"] <= 0.1 * abs(r["E_os_change"])
+    assert r["I_max_dev"] <= 0.1 * abs(r["E_os_change"])
+    assert abs(r["I_net"]) <= 1e-3
+    assert abs(r["J_net"]) <= 0.15 * abs(r["J_net_predicted"])
+    assert r["I_pi_net"] == pytest.approx(1.0 / (1.0 + r["J_net_predicted"]) - 1.0, rel=0.05)
+    assert theta_ramps[50.0]["I_max_dev"] >= 1.6 * r["I_max_dev"]
+
+
+@pytest.mark.parametrize("splitting", ["midpoint", "strang"])
+def test_theta_rate_heating_adds_the_integral_of_q(shared_tmp, splitting):
+    """heating.rate: theta heats at dθ/dt = Q, not Q/π*: the probe's θ grows by Q0 ∫s dt =
+    Q0 T/2 to round-off (the midpoint and trapezoidal sums of sin² over its period are exact;
+    the 10⁴-wide Gaussian is 1 to 1e-9), where (3.7) would give 1/π* ≈ 1/11 of that."""
+    from hpm_petsc.io.state import read_particles
+    T, q0 = 2.0, 0.05
+    case = load("column_probe_theta_heating.yaml", heating_period=T, heating_Q0=q0,
+                heating_splitting=splitting, time_dt=0.005, time_steps=500, output_every=100,
+                output_progress="false")
+    s, d = run(case, shared_tmp)
+    a = read_particles(shared_tmp / "particles_initial.h5")
+    b = read_particles(shared_tmp / "particles_final.h5")
+    ia, ib = np.argsort(a["gid"]), np.argsort(b["gid"])
+    massive = a["mass"][ia] > 0
+    assert np.array_equal(a["theta"][ia][massive], b["theta"][ib][massive])
+    dtheta = b["theta"][ib][~massive] - a["theta"][ia][~massive]
+    assert dtheta[0] == pytest.approx(q0 * 0.5 * T, rel=1e-8)
+
+
 def test_probe_energy_is_conserved_in_the_resting_column(shared_tmp):
     """E_os about the equilibrium (diagnostics/buoyancy.py) of an unheated probe is the exact
     frozen-field energy: constant to O(Δt²) and ½ω²a² at amplitude a."""

@@ -66,8 +66,10 @@ class Geo:
         return int(np.prod(self.gm))
 
     def local(self, F):
-        """Ghosted local array (flat, x fastest) of a global field F (z, y, x)."""
-        return np.ascontiguousarray(F.reshape(self.gshape)[self.index]).ravel()
+        """Ghosted local array (flat, x fastest) of a global field F (z, y, x), read-only as
+        the engine's (Vec.getArray(readonly=True)): the kernels then run the specialisation the
+        warm-up compiled, not a second one for writable fields."""
+        return readonly(np.ascontiguousarray(F.reshape(self.gshape)[self.index]).ravel())
 
     def to_global(self, loc):
         """Sum a ghosted local array onto the global nodes (periodic ghosts onto owners)."""
@@ -186,6 +188,11 @@ def scale_close(a, b, tol):
     scale = max(np.abs(b).max(), 1e-300)
     err = np.abs(a - b).max()
     assert err <= tol * scale, f"max error {err:.3e} > {tol:.0e} × {scale:.3e}"
+
+
+def readonly(a):
+    a.setflags(write=False)
+    return a
 
 
 def run_all(ks, geo, X, q, F, theta):
@@ -480,9 +487,9 @@ def test_fast_kernels_refuse_a_grid_array_smaller_than_the_local_grid(d):
     with pytest.raises(ValueError, match="smaller than the local grid"):
         ks.deposit(X, np.ones(50), *args, short)
     with pytest.raises(ValueError, match="smaller than the local grid"):
-        ks.interpolate(X, short, *args, np.zeros(50))
+        ks.interpolate(X, readonly(short.copy()), *args, np.zeros(50))
     with pytest.raises(ValueError, match="smaller than the local grid"):
-        ks.accelerations(X, short, np.ones(50), G, *args, np.zeros((50, d)))
+        ks.accelerations(X, readonly(short.copy()), np.ones(50), G, *args, np.zeros((50, d)))
     assert not short.any()
 
 
@@ -506,7 +513,7 @@ def test_cell_runs_gather_equals_the_per_particle_gather(sort, vdim, vmap):
         X = X[order].copy()
         key = [tuple(np.floor((x - geo.lo) / geo.h).astype(int))[::-1] for x in X]
         assert all(a <= b for a, b in zip(key, key[1:]))  # row-major, last direction slowest
-    loc = rng.normal(size=int(np.prod(geo.gm)))
+    loc = readonly(rng.normal(size=int(np.prod(geo.gm))))
     theta = rng.uniform(1.0, 2.0, n)
     vmap = np.array(vmap, dtype=np.int64)
     V = rng.normal(size=(n, vdim))
@@ -615,7 +622,7 @@ def test_runs_that_do_not_describe_the_particles_are_refused():
     m = cubic2d.cell_runs(X, *geo.args, key, starts)
     m_, th, A, V = np.ones(n), np.ones(n), np.zeros((n, 2)), np.zeros((n, 2))
     e, vm = np.zeros(0), np.array([0, 1])
-    F = rng.normal(size=geo.size())
+    F = readonly(rng.normal(size=geo.size()))
     good = np.zeros(geo.size())
     assert cubic2d.deposit_cells(X, m_, th, 1.0, e, e, e, 0.0, *geo.args, good, e, key, starts,
                                  m) == -1
@@ -645,7 +652,7 @@ def test_the_gather_reuses_the_deposits_runs_only_for_the_same_particles():
     order = np.empty(n, dtype=np.int64)
     particle_mesh.cell_order(X, geo.lo, geo.inv_h, geo.cells, order)
     X = X[order].copy()
-    F, th = rng.normal(size=geo.size()), rng.uniform(1.0, 2.0, n)
+    F, th = readonly(rng.normal(size=geo.size())), rng.uniform(1.0, 2.0, n)
     e, vm = np.zeros(0), np.array([0, 1])
     runs = cubic2d.CellRuns()
     assert cubic2d.deposit_mass_theta(X, np.ones(n), th, 1.0, e, e, e, 0.0, *geo.args,
@@ -676,8 +683,8 @@ def test_outside_indices_lists_exactly_the_particles_owned_elsewhere(d):
     cells = np.array([8, 6, 10][:d])
     per = np.array([1, 0, 0][:d])
     lo, inv_h = np.zeros(d), np.full(d, 2.0)
-    first = np.array([2, 0, 3][:d], dtype=np.float64)
-    last = np.array([6, 6, 10][:d], dtype=np.float64)
+    first = np.array([2, 0, 3][:d], dtype=np.int64)  # as Grid.cell_first
+    last = np.array([6, 6, 10][:d], dtype=np.int64)
     n = 3000
     X = rng.uniform(0.0, 1.0, (n, d)) * cells / inv_h
     X[10, 0] = np.nan
@@ -715,7 +722,7 @@ def test_cell_runs_gather_3d_equals_the_per_particle_gather(sort):
         order = np.empty(n, dtype=np.int64)
         assert particle_mesh.cell_order(X, geo.lo, geo.inv_h, geo.cells, order)
         X = X[order].copy()
-    loc = rng.normal(size=int(np.prod(geo.gm)))
+    loc = readonly(rng.normal(size=int(np.prod(geo.gm))))
     theta = rng.uniform(1.0, 2.0, n)
     vmap = np.array([0, 1, 2], dtype=np.int64)
     V = rng.normal(size=(n, 3))

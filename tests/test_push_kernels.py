@@ -248,7 +248,8 @@ def test_shape_checks():
     with pytest.raises(ValueError):
         drift(X, V[:3], 0.1, lo, hi, per, np.array([0, 2], dtype=I64))
     with pytest.raises(ValueError):
-        gyrate_drift(X, V[:, :2], 0.1, 1.0, lo, hi, per, np.array([0, 1], dtype=I64))
+        gyrate_drift(X, np.ascontiguousarray(V[:, :2]), 0.1, 1.0, lo, hi, per,
+                     np.array([0, 1], dtype=I64))
     with pytest.raises(ValueError):
         beta_drift(X, V, 0.1, 1.0, 0.1, 0.0, lo, hi, per)
 

@@ -213,6 +213,10 @@ class HeatingSection(Section):
     period: Positive = Field(30.0, description="activation period T")
     profile: Literal["sin2", "bump"] = Field(
         "sin2", description="s(t): sin²(πt/T) on [0, T] or a C∞ bump; zero after T")
+    rate: Literal["exner", "theta"] = Field(
+        "exner", description="exner: dθ/dt = Q/π, the paper's (3.7); theta: dθ/dt = Q, a "
+                             "prescribed θ tendency (each θ_k a slow function of time, as "
+                             "§3.2.3's argument for E_os/ω assumes)")
     targets: Literal["all", "probes"] = Field(
         "all", description="the particles heated: all, or only the massless probes (a parcel "
                            "heated in an environment that stays at rest: the E_os/ω study)")

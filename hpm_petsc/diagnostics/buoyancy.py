@@ -11,8 +11,9 @@ and the exact frozen-field energy of the probe above it,
 
 which is (3.17), ½[(δŻ)² + ω²δZ²] with δZ = Z − Z_eq, to O(δZ³).  Under heating the
 equilibrium moves: differentiating θ ∂_Zπ*(Z_eq) = −g in time with π* held (the frozen
-field), Ż_eq = (θ̇_k/θ_k) g/ω² with θ̇_k = Q(X_k, t)/π*(X_k) (3.7); without it the drift of
-the equilibrium would enter E_os as a cross term 2 w Ż_eq, of relative size 2Ż_eq/(ω δZ).
+field), Ż_eq = (θ̇_k/θ_k) g/ω² with θ̇_k = Q(X_k, t)/π*(X_k) (3.7) (Q with heating.rate:
+theta); without it the drift of the equilibrium would enter E_os as a cross term 2 w Ż_eq, of
+relative size 2Ż_eq/(ω δZ).
 E_os/ω is the candidate adiabatic invariant under slow heating (but see docs/
 adiabatic_balance.md: with θ̇ = Q/π* the heating is stronger at the top of the orbit and the
 invariant is E_os/(ω π*(Z_eq)) instead).  At finite amplitude E_os/ω is the small-amplitude
@@ -98,7 +99,7 @@ class Probes(Diagnostic):
             w2 = th * d2
             zdot = 0.0
             if run.heating is not None:
-                zdot = run.heating.rate(X, t) / vz / th * g / w2
+                zdot = run.heating.tendency(X, vz, t) / th * g / w2
             eos = 0.5 * (w - zdot) ** 2 + th * (vz - veq) + g * (X[:, -1] - P[:, -1])
             omega = np.where(w2 > 0, np.sqrt(w2), np.nan)
             action = self._action(run, pi, P, th, veq, eos, omega, lo + margin, hi - margin)

@@ -5,7 +5,12 @@
             = exp(1 − 1/(1 − (2t/T − 1)²))   (profile 'bump', C^∞, peak 1 at T/2)
             = 0 after T.
 Distances are taken periodically in periodic directions.  With targets: probes only the
-massless particles are heated (the massive ones keep their θ).
+massless particles are heated (the massive ones keep their θ).  With rate: theta the θ
+tendency is Q itself, dθ_k/dt = Q(X_k, t), not Q/π: each θ_k is then a slow function of time
+along its path, with no dependence on where in its buoyancy oscillation the particle is — the
+picture of §3.2.3 in which E_os/ω (3.17) is the adiabatic invariant (docs/adiabatic_balance.md).
+The same kernels run with π replaced by 1 (the midpoint heating's Gaussians are multiplied by
+the extrapolated π* its kernel divides by: θ̇ = Q to round-off).
 """
 import numba
 import numpy as np
@@ -22,6 +27,7 @@ class ConveyorBelt:
         self.T = float(section.period)
         self.profile_name = section.profile
         self.probes_only = getattr(section, "targets", "all") == "probes"
+        self.by_exner = getattr(section, "rate", "exner") == "exner"  # (3.7); else θ̇ = Q
         self.length = grid.upper - grid.lower
         self.periodic = grid.periodic.astype(bool)
         self._iperiodic = grid.periodic.astype(np.int64)
@@ -49,6 +55,12 @@ class ConveyorBelt:
         np.exp(G, out=G)
         return self.Q0 * s * (G[:n] - G[n:])
 
+    def tendency(self, X, pi_p, t):
+        """dθ_k/dt at positions X (n, d) with π* at them pi_p: Q/π* (3.7) or, with rate:
+        theta, Q (diagnostics)."""
+        q = self.rate(X, t)
+        return q / pi_p if self.by_exner else q
+
     def active(self, t):
         return self.Q0 != 0.0 and self.profile(t) != 0.0
 
@@ -61,6 +73,8 @@ class ConveyorBelt:
         if self.probes_only:
             keep = mass > 0
             kept = theta[keep]
+        if not self.by_exner:
+            pi_p = np.ones(theta.shape[0])
         k = _heat(theta, X, pi_p, h * self.Q0 * s, self.heat, self.cool,
                   1.0 / (2.0 * self.sigma ** 2), self.length, self.periodic.astype(np.int64))
         if self.probes_only:
@@ -68,10 +82,12 @@ class ConveyorBelt:
         return k
 
 
-    def exponents(self, X, V, vmap, h, mass=None):
+    def exponents(self, X, V, vmap, h, mass=None, P=None):
         """G_k = exp(−|X_mid − x_heat|²/(2σ²)), G_{n+k} the same for x_cool, at the mid-drift
         positions X_mid = X − (h/2)V (kernels/midpoint_heat.py; numpy's vectorised exp); zero
-        for the massive particles with targets: probes.  A view of an internal buffer."""
+        for the massive particles with targets: probes.  With rate: theta both are multiplied
+        by P (n,), the extrapolated π* the midpoint kernels divide by (`extrapolated`).  A view
+        of an internal buffer."""
         n = X.shape[0]
         if self._G.shape[0] != 2 * n:
             self._G = np.zeros(2 * n)
@@ -82,7 +98,15 @@ class ConveyorBelt:
             keep = mass > 0
             self._G[:n][keep] = 0.0
             self._G[n:][keep] = 0.0
+        if not self.by_exner:
+            self._G[:n] *= P
+            self._G[n:] *= P
         return self._G
+
+    @staticmethod
+    def extrapolated(pi_now, pi_prev):
+        """P = 1.5 π_now − 0.5 π_prev, the midpoint heating's π* at t^{n+1/2}."""
+        return 1.5 * pi_now - 0.5 * pi_prev
 
     def amplitude(self, h, t):
         """h Q0 s(t): the factor of (G_h − G_c)/P in the midpoint update."""
@@ -94,7 +118,8 @@ class ConveyorBelt:
         midpoint time.  Returns −1 or the first particle with P ≤ 0.  mass: needed with
         targets: probes.  (The Störmer–Verlet step fuses the update into the deposit instead:
         `exponents` here, kernels.deposit_heated there.)"""
-        G = self.exponents(X, V, vmap, h, mass)
+        P = None if self.by_exner else self.extrapolated(pi_now, pi_prev)
+        G = self.exponents(X, V, vmap, h, mass, P)
         return heat_update(theta, G, pi_now, pi_prev, self.amplitude(h, t))
 
 

@@ -189,8 +189,12 @@ class Stepper:
                 with self.particles.fields(*MIDPOINT_FIELDS) as (now, prev):
                     prev[...] = now
                 return None
+            P = None
+            if not self.heating.by_exner:  # rate: theta (physics/heating.py)
+                with self.particles.fields(*MIDPOINT_FIELDS) as (now, prev):
+                    P = self.heating.extrapolated(now, prev)
             with self.particles.fields("X", "V", "mass") as (X, V, m):
-                G = self.heating.exponents(X, V, self.vmap, self.dt, m)
+                G = self.heating.exponents(X, V, self.vmap, self.dt, m, P)
         return (G, self.heating.amplitude(self.dt, tm)) + MIDPOINT_FIELDS
 
     def force(self, n, t, kick=None, heat=None):

@@ -38,8 +38,9 @@ def probe_response(series, T, probe=0):
     z = np.asarray(series["probes/z"])[:, probe] - np.asarray(series["probes/dz"])[:, probe]
     J = e / om
     Jp = J / pe
-    Ip = np.asarray(series["probes/action"])[:, probe] / pe if "probes/action" in series \
+    I = np.asarray(series["probes/action"])[:, probe] if "probes/action" in series \
         else np.full_like(Jp, np.nan)
+    Ip = I / pe
     after = t > T
     if after.sum() < 16:
         raise ValueError("no records after the heating")
@@ -59,6 +60,9 @@ def probe_response(series, T, probe=0):
         I_pi_max_dev=float(np.max(np.abs(Ip[ramp] / Ip[0] - 1.0))),
         I_pi_net=float(Ip[after].mean() / Ip[0] - 1.0),
         I_pi_osc_max=float(np.max(np.abs(iosc[ramp])) / Ip[0]),
+        I_max_dev=float(np.max(np.abs(I[ramp] / I[0] - 1.0))),
+        I_net=float(I[after].mean() / I[0] - 1.0),
+        J_osc_max=float(np.max(np.abs((J - period_mean(t, J, om))[ramp])) / J[0]),
         z_eq_initial=float(z[0]), z_eq_final=float(z[after].mean()))
 
 
