@@ -5,7 +5,7 @@
 # Over the ramp T = 200 its θ rises 0.5 → 2.8, it rises to z ≈ 1.78 and ω falls 25 %.  The
 # Gaussian is 10⁴ wide (uniform to 1e-9 over the orbit: at σ = 100 its slope alone moves the
 # action by 9e-6) and the cooling centre far away; 128 cells (the spline curvature's offset of
-# E_os/ω against the orbit's action is 1.6e-3 at 64) with Δt = 0.005 (the acoustic limit
+# E_os/ω against the orbit's action is −1.65e-3 at 64) with Δt = 0.005 (the acoustic limit
 # here; 0.01 blows up).  scripts/study_eos.py sweeps T and the ramp's profile (Q0·T fixed).
 problem: hydrostatic_column
 grid: {lower: [0.25], upper: [3.25], cells: [128], periodic: [false], order: 3}

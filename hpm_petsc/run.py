@@ -347,6 +347,7 @@ def run_case(case, outdir, comm, say=print, help_only=False, restart=None, after
             summary["smoother_solver"] = run.model.smoother.solver
         if run.heating is not None:
             summary["heating_splitting"] = getattr(run.stepper, "splitting", None)
+            summary["heating_rate"] = "exner" if run.heating.by_exner else "theta"
         summary["peak_memory_mb_per_rank"] = mpi.allgather(peak_memory_mb())
         if mpi.rank == 0:
             with open(outdir / "summary.json", "w") as fh:

@@ -196,7 +196,8 @@ def figure(result, cfg, outroot, path):
                              / "diagnostics.h5")
         t = np.asarray(d["probes/time"])
         J = d["probes/E_os_over_omega"][:, 0]
-        ax[0].plot(t / T0, J / J[0], lw=0.7, label=f"E_os/ω, dθ/dt = {'Q/π*' if series == 'exner' else 'Q'}")
+        rate = "Q/π*" if series == "exner" else "Q"
+        ax[0].plot(t / T0, J / J[0], lw=0.7, label=f"E_os/ω, dθ/dt = {rate}")
         inv = d["probes/action"][:, 0] / (d["probes/pi_eq"][:, 0] if series == "exner" else 1.0)
         ax[0].plot(t / T0, inv / inv[0], lw=0.7, ls="--",
                    label=("I/π*, dθ/dt = Q/π*" if series == "exner" else "I, dθ/dt = Q"))
@@ -228,7 +229,8 @@ def figure(result, cfg, outroot, path):
                 ax[2].loglog([e["T"] for e in ext], [abs(e["net"]) for e in ext],
                              marks[p] + ":", lw=0.7, label=f"|net {inv}| at Δt = {sc['dt']:g}")
     T = np.array(cfg["T"])
-    r0 = [r for r in result["rows"] if r["series"] == "theta" and r["profile"] == p0][0]
+    r0 = min((r for r in result["rows"] if r["series"] == "theta" and r["profile"] == p0
+              and "dz" not in r and r["dt"] == SERIES["theta"]["dt"]), key=lambda r: r["T"])
     ax[1].loglog(T, r0["I_max_dev"] * T[0] / T, "k:", label="∝ 1/T")
     ax[1].axhline(0.1 * abs(r0["E_os_change"]), color="r", lw=0.8, label="1/10 of |ΔE_os|/E_os")
     ax[1].set_xlabel("ramp length T")

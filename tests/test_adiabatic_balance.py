@@ -145,7 +145,7 @@ def test_eos_over_omega_is_invariant_when_theta_is_a_slow_parameter(theta_ramps)
     """Acceptance 2 with dθ/dt = Q (heating.rate: theta): θ the same slow function of time all
     along the orbit, the picture in which §3.2.3 proposes E_os/ω.  With ω falling 25 % and
     E_os 25 %, E_os/ω and the action I move by ≤ 1/10 of that during the ramp, I's deviation
-    falls with T, and after the ramp I is back within 1e-3 and E_os/ω within a tenth of the
+    falls with T, and after the ramp I is back within 1e-3 and E_os/ω within 15 % of the
     Exner ratio that (3.7) leaves on it (what is left is the 32-cell spline's curvature
     offset).  I/π*(Z_eq), the invariant of (3.7), changes instead by the inverse Exner ratio."""
     r = theta_ramps[100.0]
@@ -158,7 +158,7 @@ def test_eos_over_omega_is_invariant_when_theta_is_a_slow_parameter(theta_ramps)
     assert theta_ramps[50.0]["I_max_dev"] >= 1.6 * r["I_max_dev"]
 
 
-@pytest.mark.parametrize("splitting", ["midpoint", "strang"])
+@pytest.mark.parametrize("splitting", ["midpoint", "strang", "lagged"])
 def test_theta_rate_heating_adds_the_integral_of_q(shared_tmp, splitting):
     """heating.rate: theta heats at dθ/dt = Q, not Q/π*: the probe's θ grows by Q0 ∫s dt =
     Q0 T/2 to round-off (the midpoint and trapezoidal sums of sin² over its period are exact;
@@ -169,6 +169,7 @@ def test_theta_rate_heating_adds_the_integral_of_q(shared_tmp, splitting):
                 heating_splitting=splitting, time_dt=0.005, time_steps=500, output_every=100,
                 output_progress="false")
     s, d = run(case, shared_tmp)
+    assert s["status"] == "ok" and s["heating_rate"] == "theta"
     a = read_particles(shared_tmp / "particles_initial.h5")
     b = read_particles(shared_tmp / "particles_final.h5")
     ia, ib = np.argsort(a["gid"]), np.argsort(b["gid"])

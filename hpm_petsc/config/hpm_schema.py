@@ -202,7 +202,8 @@ class SmoothingSection(Section):
 
 class HeatingSection(Section):
     """Diabatic heating (3.7), the conveyor belt of §3.2.4:
-    Q = Q0 · s(t) · [G(x − heat_centre) − G(x − cool_centre)], G a Gaussian of width sigma."""
+    Q = Q0 · s(t) · [G(x − heat_centre) − G(x − cool_centre)], G a Gaussian of width sigma;
+    dθ/dt = Q/π (rate: exner) or Q (rate: theta)."""
 
     Q0: Finite = Field(0.0, description="heating amplitude; 0 = no heating (no substep)")
     sigma: Positive = Field(0.5, description="width σ of the Gaussians")

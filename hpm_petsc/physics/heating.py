@@ -65,8 +65,9 @@ class ConveyorBelt:
         return self.Q0 != 0.0 and self.profile(t) != 0.0
 
     def update(self, theta, X, pi_p, h, t, mass=None):
-        """θ_k += h Q(X_k, t)/π(X_k) in place (compiled).  Returns −1, or the first particle
-        with π ≤ 0 (nothing is written for it).  mass: needed with targets: probes."""
+        """θ_k += h Q(X_k, t)/π(X_k) in place (compiled; h Q(X_k, t) with rate: theta).
+        Returns −1, or the first particle with π ≤ 0 (nothing is written for it).  mass:
+        needed with targets: probes."""
         s = self.profile(t)
         if s == 0.0 or self.Q0 == 0.0:
             return -1
@@ -99,6 +100,8 @@ class ConveyorBelt:
             self._G[:n][keep] = 0.0
             self._G[n:][keep] = 0.0
         if not self.by_exner:
+            if P is None:
+                raise ValueError("rate: theta needs P, the extrapolated π* (extrapolated)")
             self._G[:n] *= P
             self._G[n:] *= P
         return self._G
@@ -114,7 +117,8 @@ class ConveyorBelt:
 
     def midpoint(self, theta, X, V, vmap, pi_now, pi_prev, h, t, mass=None):
         """The midpoint heating of one step (kernels/midpoint_heat.py): θ_k += h Q(X_mid, t)/P
-        with X_mid = X − (h/2)V, P = 1.5 π_now − 0.5 π_prev; π_prev ← π_now.  t is the step's
+        (h Q(X_mid, t) with rate: theta) with X_mid = X − (h/2)V, P = 1.5 π_now − 0.5 π_prev;
+        π_prev ← π_now.  t is the step's
         midpoint time.  Returns −1 or the first particle with P ≤ 0.  mass: needed with
         targets: probes.  (The Störmer–Verlet step fuses the update into the deposit instead:
         `exponents` here, kernels.deposit_heated there.)"""

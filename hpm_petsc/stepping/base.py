@@ -6,6 +6,7 @@ numerical blow-up blames the time step; a failed smoothing solve gets its own ca
 
 Heating (3.7) is split around the conservative step: H(Δt/2) ∘ Φ(Δt) ∘ H(Δt/2), H the θ
 update at fixed positions, θ_k += h Q(X_k, t)/π*(X_k) with π* of the last force evaluation
+(θ_k += h Q(X_k, t) with heating.rate: theta, physics/heating.py)
 (π frozen during the substep: the feedback of θ on π inside one substep, of relative size
 hQ/(πθ), is first order; the time dependence of Q is treated symmetrically).  The closing half
 of one step and the opening half of the next act at the same X and t and are applied as one
@@ -100,7 +101,8 @@ class Stepper:
         self.migrated = int(state["migrated"])
 
     def heat(self, h, t, n=0):
-        """θ_k += h Q(X_k, t)/π*(X_k)  (3.7), π* from the last force evaluation."""
+        """θ_k += h Q(X_k, t)/π*(X_k)  (3.7), π* from the last force evaluation (h Q with
+        heating.rate: theta)."""
         bad = None
         with self.timers("heat"):
             pi_p = self.model.exner_at_particles()  # collective

@@ -15,6 +15,10 @@ that is invariant, to leading order in the amplitude, for any background; E_os/�
 the factor π*(Z_eq,end)/π*(Z_eq,0) however slow the heating (−6.2 % for z: 1 → 1.76 in the
 paper's π⁰ = 10 + 1/z²).
 
+With dθ/dt = Q (heating.rate: theta) θ is a slow function of time along the orbit and the
+action I itself (E_os/ω at small amplitude) is the invariant: probe_response also gives
+I_max_dev, I_net and J_osc_max (E_os/ω minus its one-period mean).
+
 I_π = I/π*(Z_eq), with I the orbit's action (diagnostics/buoyancy.py), is the same invariant
 without the small-amplitude form: E_os/ω takes ω at the equilibrium, the orbit sees the
 field's curvature over ±a, and on the spline grid the two differ by an amount that depends on
