@@ -166,8 +166,8 @@ def test_theta_rate_heating_adds_the_integral_of_q(shared_tmp, splitting):
     from hpm_petsc.io.state import read_particles
     T, q0 = 2.0, 0.05
     case = load("column_probe_theta_heating.yaml", heating_period=T, heating_Q0=q0,
-                heating_splitting=splitting, time_dt=0.005, time_steps=500, output_every=100,
-                output_progress="false")
+                heating_splitting=splitting, grid_cells="[32]", time_dt=0.02, time_steps=125,
+                output_every=25, output_progress="false")
     s, d = run(case, shared_tmp)
     assert s["status"] == "ok" and s["heating_rate"] == "theta"
     a = read_particles(shared_tmp / "particles_initial.h5")
