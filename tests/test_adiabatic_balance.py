@@ -79,12 +79,14 @@ def test_sin2_activation_leaves_less_than_the_bump_at_moderate_ft(shared_tmp, f_
     assert s < f_sweep[2.0]["delta_rel"]
 
 
-def column_probe(outdir, T, comm=None, steps_after=20.0, dt=0.02, cells=32):
+def column_probe(outdir, T, comm=None, steps_after=20.0, dt=0.02, cells=32,
+                 case_name="column_probe_heating.yaml", q_int=23.5):
     """cases/column_probe_heating.yaml on 32 cells (Δt = 0.02 is stable there): the probe at
-    z = 1 heated alone, the same heat over every T; probes recorded every 5 steps (≈ 40 per
-    oscillation period)."""
-    q0 = 23.5 / (0.5 * T)
-    case = load("column_probe_heating.yaml", grid_cells=f"[{cells}]", time_dt=dt,
+    z = 1 heated alone, the same heat over every T (θ 0.5 → 2.8: Q0·T/2 = q_int, 23.5 with
+    (3.7)'s Q/π*, 2.3 for column_probe_theta_heating.yaml's dθ/dt = Q); probes recorded every
+    5 steps (≈ 40 per oscillation period)."""
+    q0 = q_int / (0.5 * T)
+    case = load(case_name, grid_cells=f"[{cells}]", time_dt=dt,
                 heating_period=T, heating_Q0=q0, time_steps=int(round((T + steps_after) / dt)),
                 output_every=50, output_probes_every=5, output_progress="false")
     s, d = run(case, outdir, comm)
@@ -123,21 +125,12 @@ def test_eos_over_omega_pi_is_the_adiabatic_invariant(probe_ramps):
     assert probe_ramps[50.0]["I_pi_max_dev"] >= 1.6 * r["I_pi_max_dev"]
 
 
-def theta_probe(outdir, T, dt=0.02, cells=32, steps_after=20.0):
-    """cases/column_probe_theta_heating.yaml (heating.rate: theta, dθ/dt = Q) on 32 cells at
-    Δt = 0.02: the same probe and the same θ rise 0.5 → 2.8 as column_probe."""
-    case = load("column_probe_theta_heating.yaml", grid_cells=f"[{cells}]", time_dt=dt,
-                heating_period=T, heating_Q0=2.3 / (0.5 * T),
-                time_steps=int(round((T + steps_after) / dt)), output_every=50,
-                output_probes_every=5, output_progress="false")
-    s, d = run(case, outdir)
-    assert s["status"] == "ok" and s["max_speed_final"] <= 1e-9
-    return probe_response(d, T)
-
-
 @pytest.fixture(scope="module")
 def theta_ramps(shared_module_tmp):
-    return {T: theta_probe(shared_module_tmp / f"theta_T{T:g}", T) for T in (50.0, 100.0)}
+    """The same ramps with dθ/dt = Q (heating.rate: theta)."""
+    return {T: column_probe(shared_module_tmp / f"theta_T{T:g}", T,
+                            case_name="column_probe_theta_heating.yaml", q_int=2.3)[0]
+            for T in (50.0, 100.0)}
 
 
 @pytest.mark.once_at_two
@@ -163,19 +156,12 @@ def test_theta_rate_heating_adds_the_integral_of_q(shared_tmp, splitting):
     """heating.rate: theta heats at dθ/dt = Q, not Q/π*: the probe's θ grows by Q0 ∫s dt =
     Q0 T/2 to round-off (the midpoint and trapezoidal sums of sin² over its period are exact;
     the 10⁴-wide Gaussian is 1 to 1e-9), where (3.7) would give 1/π* ≈ 1/11 of that."""
-    from hpm_petsc.io.state import read_particles
     T, q0 = 2.0, 0.05
-    case = load("column_probe_theta_heating.yaml", heating_period=T, heating_Q0=q0,
-                heating_splitting=splitting, grid_cells="[32]", time_dt=0.02, time_steps=125,
-                output_every=25, output_progress="false")
-    s, d = run(case, shared_tmp)
+    s, dtheta = probe_theta_change(shared_tmp, load(
+        "column_probe_theta_heating.yaml", heating_period=T, heating_Q0=q0,
+        heating_splitting=splitting, grid_cells="[32]", time_dt=0.02, time_steps=125,
+        output_every=25, output_progress="false"))
     assert s["status"] == "ok" and s["heating_rate"] == "theta"
-    a = read_particles(shared_tmp / "particles_initial.h5")
-    b = read_particles(shared_tmp / "particles_final.h5")
-    ia, ib = np.argsort(a["gid"]), np.argsort(b["gid"])
-    massive = a["mass"][ia] > 0
-    assert np.array_equal(a["theta"][ia][massive], b["theta"][ib][massive])
-    dtheta = b["theta"][ib][~massive] - a["theta"][ia][~massive]
     assert dtheta[0] == pytest.approx(q0 * 0.5 * T, rel=1e-8)
 
 
@@ -224,24 +210,30 @@ def test_probe_series_agree_across_ranks(shared_tmp):
         np.testing.assert_allclose(world[k], self_[k], rtol=0, atol=2e-10)
 
 
+def probe_theta_change(tmp, case):
+    """Run case; assert every massive θ is unchanged bit for bit (targets: probes) and return
+    (summary, the probes' θ change in gid order)."""
+    from hpm_petsc.io.state import read_particles
+    s, _ = run(case, tmp)
+    a = read_particles(tmp / "particles_initial.h5")
+    b = read_particles(tmp / "particles_final.h5")
+    ia, ib = np.argsort(a["gid"]), np.argsort(b["gid"])
+    massive = a["mass"][ia] > 0
+    assert np.array_equal(a["theta"][ia][massive], b["theta"][ib][massive])
+    return s, b["theta"][ib][~massive] - a["theta"][ia][~massive]
+
+
 @pytest.mark.parametrize("splitting", ["midpoint", "strang"])
 def test_probe_only_heating_leaves_the_column_alone(shared_tmp, splitting):
     """heating.targets: probes heats the massless probes only: every massive θ is unchanged
     bit for bit, the column stays at rest, and the probe's θ grows by ∫Q dt/π* (π* ≈ 11 at
     z = 1; within 1 %)."""
-    from hpm_petsc.io.state import read_particles
     T, q0 = 2.0, 0.5
-    case = load("column_probe_heating.yaml", heating_period=T, heating_Q0=q0,
-                heating_splitting=splitting, time_steps=300, output_every=100,
-                output_progress="false")
-    s, d = run(case, shared_tmp)
-    a = read_particles(shared_tmp / "particles_initial.h5")
-    b = read_particles(shared_tmp / "particles_final.h5")
-    ia, ib = np.argsort(a["gid"]), np.argsort(b["gid"])
-    massive = a["mass"][ia] > 0
-    assert np.array_equal(a["theta"][ia][massive], b["theta"][ib][massive])
+    s, dtheta = probe_theta_change(shared_tmp, load(
+        "column_probe_heating.yaml", heating_period=T, heating_Q0=q0,
+        heating_splitting=splitting, time_steps=300, output_every=100,
+        output_progress="false"))
     assert s["max_speed_final"] <= 1e-9
-    dtheta = b["theta"][ib][~massive] - a["theta"][ia][~massive]
     pi_probe = 10.0 + 1.0 / 1.0 ** 2  # π⁰ at the probe's equilibrium (it barely moves)
     assert dtheta[0] == pytest.approx(q0 * 0.5 * T / pi_probe, rel=0.01)
 

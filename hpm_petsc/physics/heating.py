@@ -67,7 +67,7 @@ class ConveyorBelt:
     def update(self, theta, X, pi_p, h, t, mass=None):
         """θ_k += h Q(X_k, t)/π(X_k) in place (compiled; h Q(X_k, t) with rate: theta).
         Returns −1, or the first particle with π ≤ 0 (nothing is written for it).  mass:
-        needed with targets: probes."""
+        needed with targets: probes; pi_p: not read with rate: theta (may be None)."""
         s = self.profile(t)
         if s == 0.0 or self.Q0 == 0.0:
             return -1

@@ -105,7 +105,8 @@ class Stepper:
         heating.rate: theta)."""
         bad = None
         with self.timers("heat"):
-            pi_p = self.model.exner_at_particles()  # collective
+            # collective; with rate: theta no π is needed (the same on every rank)
+            pi_p = self.model.exner_at_particles() if self.heating.by_exner else None
             with self.particles.fields("X", "theta", "mass") as (X, th, m):
                 k = self.heating.update(th, X, pi_p, h, t, m)
                 if k >= 0:
