@@ -151,6 +151,20 @@ def test_eos_over_omega_is_invariant_when_theta_is_a_slow_parameter(theta_ramps)
     assert theta_ramps[50.0]["I_max_dev"] >= 1.6 * r["I_max_dev"]
 
 
+@pytest.mark.once_at_two
+def test_eos_over_omega_floor_is_a_function_of_the_state(theta_ramps):
+    """What bounds E_os/ω's fall with T (scripts/study_eos_floor.py): (E_os/ω)/I depends on
+    where Z_eq is and on the orbit's energy, not on how fast θ got there.  Its largest
+    departure from its start during the ramp is the same for T = 50 and 100 (7.6e-3 on these
+    32 cells, 1 % apart) and so is its net change after the ramp (−5.63e-3, to 1e-7), while
+    I's own deviation falls 3.9×."""
+    fast, slow = theta_ramps[50.0], theta_ramps[100.0]
+    assert slow["J_over_I_max_dev"] == pytest.approx(fast["J_over_I_max_dev"], rel=0.05)
+    assert slow["J_over_I_net"] == pytest.approx(fast["J_over_I_net"], rel=1e-3)
+    assert slow["J_over_I_max_dev"] >= 1e-3  # the 32-cell spline's offset, not round-off
+    assert fast["I_max_dev"] >= 1.6 * slow["I_max_dev"]
+
+
 @pytest.mark.parametrize("splitting", ["midpoint", "strang", "lagged"])
 def test_theta_rate_heating_adds_the_integral_of_q(shared_tmp, splitting):
     """heating.rate: theta heats at dθ/dt = Q, not Q/π*: the probe's θ grows by Q0 ∫s dt =

@@ -17,7 +17,10 @@ paper's π⁰ = 10 + 1/z²).
 
 With dθ/dt = Q (heating.rate: theta) θ is a slow function of time along the orbit and the
 action I itself (E_os/ω at small amplitude) is the invariant: probe_response also gives
-I_max_dev, I_net and J_osc_max (E_os/ω minus its one-period mean).
+I_max_dev, I_net and J_osc_max (E_os/ω minus its one-period mean).  J_over_I_max_dev and
+J_over_I_net measure (E_os/ω)/I against its start: a function of Z_eq and the orbit's energy
+alone (I is computed from E_os in the frozen field), so E_os/ω's max deviation tends to it,
+not to zero, as the ramp gets slower (scripts/study_eos_floor.py).
 
 I_π = I/π*(Z_eq), with I the orbit's action (diagnostics/buoyancy.py), is the same invariant
 without the small-amplitude form: E_os/ω takes ω at the equilibrium, the orbit sees the
@@ -51,6 +54,7 @@ def probe_response(series, T, probe=0):
     ramp = t <= T
     osc = Jp - period_mean(t, Jp, om)
     iosc = Ip - period_mean(t, Ip, om)
+    ji = (J / I) / (J[0] / I[0])
     return dict(
         omega_change=float(om[after].mean() / om[0] - 1.0),
         E_os_change=float(e[after].mean() / e[0] - 1.0),
@@ -67,6 +71,8 @@ def probe_response(series, T, probe=0):
         I_max_dev=float(np.max(np.abs(I[ramp] / I[0] - 1.0))),
         I_net=float(I[after].mean() / I[0] - 1.0),
         J_osc_max=float(np.max(np.abs((J - period_mean(t, J, om))[ramp])) / J[0]),
+        J_over_I_max_dev=float(np.max(np.abs(ji[ramp] - 1.0))),
+        J_over_I_net=float(ji[after].mean() - 1.0),
         z_eq_initial=float(z[0]), z_eq_final=float(z[after].mean()))
 
 

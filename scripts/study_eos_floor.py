@@ -1,0 +1,186 @@
+"""The floor of E_os/ω's max deviation under dθ/dt = Q: what sets it, and E_os/ω's 1/T slope
+once it is lowered (issue 8, acceptance 2; a study, not a test — docs/adiabatic_balance.md §2).
+
+study_eos.py's theta series (128 cells, a = 0.06) finds E_os/ω's max deviation during the ramp
+falling like T^−0.3 over T = 400 … 3200 while the action I falls like 1/T: E_os/ω departs from
+I by an amount that depends on where Z_eq is, not on T.  This script runs the same case
+(cases/column_probe_theta_heating.yaml, sin² ramps, Q0·T/2 = 2.3) on finer grids and at smaller
+amplitudes:
+
+    floor   T = 800: the largest |(E_os/ω)/I ÷ its start − 1| during the ramp (T-independent:
+            a function of Z_eq and the amplitude), on 128, 256 and 512 cells at a = 0.02 and
+            0.06 (and 0.03 on 256): the grid's part and the finite-amplitude part;
+    slope   a = 0.02 on 256 cells (T = 400 … 3200) and 512 cells (T = 400 … 6400): E_os/ω's
+            max deviation and its ln-ln slope against T over T = 800 … 3200 (three ramp
+            lengths), 800 … 6400 and 1600 … 6400.
+
+Δt is the acoustic limit's: 0.005, 0.0025 and 0.00125 on 128, 256 and 512 cells.
+
+    python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
+≈ 75 min with --jobs 2 (the T = 6400 run on 512 cells alone ≈ 45 min); --quick: 128 cells,
+T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
+docs/figures/adiabatic_eos_floor.png (--quick: output/study_eos_floor_quick.png).
+"""
+import concurrent.futures
+import json
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from hpm_petsc.studies.eos import loglog_slope, probe_response, profile_integral  # noqa: E402
+from hpm_petsc.studies.runs import (  # noqa: E402
+    cached_run, save_figure, singleton_env, study_arguments)
+
+ENV = singleton_env()
+CASE = "cases/column_probe_theta_heating.yaml"
+Q_INT = 2.3  # Q0·∫s dt: the probe's θ 0.5 → 2.8 for every ramp
+AFTER = 50.0
+RECORD = 0.05
+DT = {128: 0.005, 256: 0.0025, 512: 0.00125}  # the acoustic limit on each grid
+PROFILE = "sin2"
+SETS = {"full": dict(floor_T=800.0, floor=((128, 0.02), (128, 0.06), (256, 0.02), (256, 0.03),
+                                           (256, 0.06), (512, 0.02), (512, 0.06)),
+                     slope=((256, 0.02, (400.0, 800.0, 1600.0, 3200.0)),
+                            (512, 0.02, (400.0, 800.0, 1600.0, 3200.0, 6400.0))),
+                     windows=((800.0, 3200.0), (800.0, 6400.0), (1600.0, 6400.0))),
+        "quick": dict(floor_T=100.0, floor=((128, 0.06),), slope=((128, 0.06, (100.0, 200.0)),),
+                      windows=((100.0, 200.0),))}
+
+
+def key(s):
+    return f"c{s['cells']}_dt{s['dt']:g}_a{s['dz']:g}_{PROFILE}_T{s['T']:g}"
+
+
+def options(s):
+    q0 = Q_INT / (s["T"] * profile_integral(PROFILE))
+    steps = int(round((s["T"] + AFTER) / s["dt"]))
+    return ["-heating_profile", PROFILE, "-heating_period", f"{s['T']:g}",
+            "-heating_Q0", f"{q0:.17g}", "-time_dt", f"{s['dt']:g}", "-time_steps", str(steps),
+            "-output_every", str(max(steps // 20, 1)),
+            "-output_probes_every", str(int(round(RECORD / s["dt"]))),
+            "-grid_cells", f"[{s['cells']}]", "-probes", f"[{{z: 1.0, dz: {s['dz']:g}}}]"]
+
+
+def run_one(s, outroot, reuse):
+    out = outroot / key(s)
+    t0 = time.perf_counter()
+    code, msg, _ = cached_run(
+        [sys.executable, "-m", "hpm_petsc", ROOT / CASE, "-output_plots", "false",
+         "-output_progress", "false"], out, options(s), reuse, ENV, ROOT)
+    if code != 0:
+        raise SystemExit(f"study_eos_floor: {key(s)} failed (exit {code}): {msg}")
+    from hpm_petsc.io.diagnostics import read_diagnostics
+    d = read_diagnostics(out / "diagnostics.h5")
+    r = probe_response(d, s["T"])
+    r.update(seconds=time.perf_counter() - t0)
+    return s, r
+
+
+def specs_of(cfg):
+    specs = {}
+    for cells, a in cfg["floor"]:
+        s = dict(cells=cells, dt=DT[cells], dz=a, T=cfg["floor_T"])
+        specs[key(s)] = s
+    for cells, a, Ts in cfg["slope"]:
+        for T in Ts:
+            s = dict(cells=cells, dt=DT[cells], dz=a, T=T)
+            specs[key(s)] = s
+    return sorted(specs.values(), key=lambda s: -s["T"] / s["dt"])  # the longest first
+
+
+def main(argv=None):
+    args = study_arguments(__doc__, argv)
+    cfg = SETS["quick" if args.quick else "full"]
+    suffix = "_quick" if args.quick else ""
+    outroot = ROOT / "output" / f"study_eos_floor{suffix}"
+    outroot.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    rows = []
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        for s, r in pool.map(lambda s: run_one(s, outroot, args.reuse), specs_of(cfg)):
+            rows.append(dict(s, **r))
+            print(f"  {key(s):32s} J max dev {r['J_max_dev']:.3e}  I max dev "
+                  f"{r['I_max_dev']:.3e}  (E_os/ω)/I max dev {r['J_over_I_max_dev']:.3e} "
+                  f"({r['seconds']:.0f} s)", flush=True)
+    rows.sort(key=lambda r: (r["cells"], r["dz"], r["T"]))
+    fits = {}
+    for cells, a, Ts in cfg["slope"]:
+        sel = [r for r in rows if r["cells"] == cells and r["dz"] == a and r["T"] in Ts]
+        for lo, hi in cfg["windows"]:
+            win = [r for r in sel if lo <= r["T"] <= hi]
+            if len(win) < 2 or win[-1]["T"] != hi:
+                continue
+            fits[f"c{cells}_a{a:g}_T{lo:g}-{hi:g}"] = {
+                name: loglog_slope([r["T"] for r in win], [r[name] for r in win])
+                for name in ("J_max_dev", "I_max_dev", "J_osc_max")}
+    result = dict(case=CASE, profile=PROFILE, rows=rows, fits=fits,
+                  limit=0.1 * abs(rows[0]["E_os_change"]),
+                  wall_time_s=time.perf_counter() - t0)
+    report(result, cfg)
+    out_json = ROOT / "output" / f"study_eos_floor{suffix}.json"
+    out_json.write_text(json.dumps(result, indent=1))
+    fig = (ROOT / "output" / "study_eos_floor_quick.png" if args.quick
+           else ROOT / "docs" / "figures" / "adiabatic_eos_floor.png")
+    figure(result, cfg, fig)
+    print(f"wrote {out_json.relative_to(ROOT)} and {fig.relative_to(ROOT)} "
+          f"({result['wall_time_s']:.0f} s)")
+    return result
+
+
+def report(result, cfg):
+    print(f"\n{'cells':>5s} {'dt':>7s} {'a':>5s} {'T':>6s} {'Δω/ω':>8s} {'ΔE_os/E':>8s} "
+          f"{'J maxdev':>9s} {'J osc':>9s} {'I maxdev':>9s} {'ratio dev':>9s} {'ratio net':>9s} "
+          f"{'I net':>9s}")
+    for r in result["rows"]:
+        print(f"{r['cells']:5d} {r['dt']:7.5f} {r['dz']:5.3f} {r['T']:6.0f} "
+              f"{r['omega_change']:+8.4f} {r['E_os_change']:+8.4f} {r['J_max_dev']:9.3e} "
+              f"{r['J_osc_max']:9.3e} {r['I_max_dev']:9.3e} {r['J_over_I_max_dev']:9.3e} "
+              f"{r['J_over_I_net']:+9.2e} {r['I_net']:+9.2e}")
+    print(f"\nlimit (1/10 of |ΔE_os/E_os|): {result['limit']:.4f}")
+    print("slopes of ln(max dev) against ln T (R²):")
+    for k, f in result["fits"].items():
+        print(f"  {k:24s} " + "  ".join(
+            f"{n} {f[n]['slope']:+.3f} ({f[n]['r2']:.3f})" for n in f))
+
+
+def figure(result, cfg, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    fl = [r for r in result["rows"] if r["T"] == cfg["floor_T"]
+          and (r["cells"], r["dz"]) in set(map(tuple, cfg["floor"]))]
+    for a in sorted({r["dz"] for r in fl}):
+        sel = sorted((r for r in fl if r["dz"] == a), key=lambda r: r["cells"])
+        ax[0].loglog([3.0 / r["cells"] for r in sel], [r["J_over_I_max_dev"] for r in sel], "o-",
+                     label=f"a = {a:g}")
+    ax[0].set_xlabel("Δz")
+    ax[0].set_ylabel("max |(E_os/ω)/I ÷ start − 1|")
+    ax[0].set_title(f"the floor (T = {cfg['floor_T']:g}; independent of T)")
+    ax[0].legend(fontsize=7)
+    for cells, a, Ts in cfg["slope"]:
+        sel = [r for r in result["rows"] if r["cells"] == cells and r["dz"] == a
+               and r["T"] in Ts]
+        T = [r["T"] for r in sel]
+        ln, = ax[1].loglog(T, [r["J_max_dev"] for r in sel], "o-",
+                           label=f"max dev E_os/ω, {cells} cells, a = {a:g}")
+        ax[1].loglog(T, [r["I_max_dev"] for r in sel], "s:", color=ln.get_color(), lw=0.8,
+                     label=f"max dev I, {cells} cells")
+        ax[1].axhline(max(r["J_over_I_max_dev"] for r in sel), color=ln.get_color(), lw=0.6,
+                      ls="--", label=f"floor, {cells} cells")
+    cells, a, Ts = cfg["slope"][-1]
+    T = np.array(Ts)
+    ref = [r for r in result["rows"] if (r["cells"], r["dz"], r["T"]) == (cells, a, Ts[1])]
+    ax[1].loglog(T, ref[0]["J_max_dev"] * Ts[1] / T, "k:", label="∝ 1/T")
+    ax[1].set_xlabel("ramp length T")
+    ax[1].set_title("during the ramp (sin²)")
+    ax[1].legend(fontsize=6)
+    save_figure(fig, path)
+
+
+if __name__ == "__main__":
+    main()
