@@ -17,7 +17,7 @@ amplitudes:
 Δt is the acoustic limit's: 0.005, 0.0025 and 0.00125 on 128, 256 and 512 cells.
 
     python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
-≈ 75 min with --jobs 2 (the T = 6400 run on 512 cells alone ≈ 45 min); --quick: 128 cells,
+14 runs, ≈ 60 min with --jobs 2 (the T = 6400 run on 512 cells alone ≈ 35–45 min); --quick: 128 cells,
 T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
 docs/figures/adiabatic_eos_floor.png (--quick: output/study_eos_floor_quick.png).
 """
@@ -158,9 +158,12 @@ def figure(result, cfg, path):
         sel = sorted((r for r in fl if r["dz"] == a), key=lambda r: r["cells"])
         ax[0].loglog([3.0 / r["cells"] for r in sel], [r["J_over_I_max_dev"] for r in sel], "o-",
                      label=f"a = {a:g}")
+    small = sorted((r for r in fl if r["dz"] == min(r["dz"] for r in fl)), key=lambda r: r["cells"])
+    dz = np.array([3.0 / r["cells"] for r in small])
+    ax[0].loglog(dz, small[-1]["J_over_I_max_dev"] * (dz / dz[-1]) ** 2, "k:", label="∝ Δz²")
     ax[0].set_xlabel("Δz")
     ax[0].set_ylabel("max |(E_os/ω)/I ÷ start − 1|")
-    ax[0].set_title(f"the floor (T = {cfg['floor_T']:g}; independent of T)")
+    ax[0].set_title(f"the floor of E_os/ω (T = {cfg['floor_T']:g})")
     ax[0].legend(fontsize=7)
     for cells, a, Ts in cfg["slope"]:
         sel = [r for r in result["rows"] if r["cells"] == cells and r["dz"] == a
