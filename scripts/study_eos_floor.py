@@ -7,8 +7,8 @@ I by an amount that depends on where Z_eq is, not on T.  This script runs the sa
 (cases/column_probe_theta_heating.yaml, sin² ramps, Q0·T/2 = 2.3) on finer grids and at smaller
 amplitudes:
 
-    floor   T = 800: the largest |(E_os/ω)/I ÷ its start − 1| during the ramp (T-independent:
-            a function of Z_eq and the amplitude), on 128, 256 and 512 cells at a = 0.02 and
+    floor   T = 800: the largest |(E_os/ω)/I ÷ its start − 1| during the ramp (nearly
+            independent of T: a function of Z_eq and the amplitude), on 128, 256 and 512 cells at a = 0.02 and
             0.06 (and 0.03 on 256): the grid's part and the finite-amplitude part;
     slope   a = 0.02 on 256 cells (T = 400 … 3200) and 512 cells (T = 400 … 6400): E_os/ω's
             max deviation and its ln-ln slope against T over T = 800 … 3200 (three ramp
@@ -17,7 +17,8 @@ amplitudes:
 Δt is the acoustic limit's: 0.005, 0.0025 and 0.00125 on 128, 256 and 512 cells.
 
     python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
-14 runs, ≈ 60 min with --jobs 2 (the T = 6400 run on 512 cells alone ≈ 35–45 min); --quick: 128 cells,
+14 runs, ≈ 95 min of run time, ≈ 55 min with --jobs 2 (the T = 6400 run on 512 cells alone
+≈ 33 min); --quick: 128 cells,
 T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
 docs/figures/adiabatic_eos_floor.png (--quick: output/study_eos_floor_quick.png).
 """
@@ -67,8 +68,7 @@ def options(s):
 
 def run_one(s, outroot, reuse):
     out = outroot / key(s)
-    t0 = time.perf_counter()
-    code, msg, _ = cached_run(
+    code, msg, seconds = cached_run(
         [sys.executable, "-m", "hpm_petsc", ROOT / CASE, "-output_plots", "false",
          "-output_progress", "false"], out, options(s), reuse, ENV, ROOT)
     if code != 0:
@@ -76,7 +76,9 @@ def run_one(s, outroot, reuse):
     from hpm_petsc.io.diagnostics import read_diagnostics
     d = read_diagnostics(out / "diagnostics.h5")
     r = probe_response(d, s["T"])
-    r.update(seconds=time.perf_counter() - t0)
+    # the run's own wall time (from its summary.json, also for a run kept by --reuse)
+    r.update(seconds=json.loads((out / "summary.json").read_text())["wall_time_s"],
+             reused=seconds is None)
     return s, r
 
 
@@ -105,7 +107,7 @@ def main(argv=None):
             rows.append(dict(s, **r))
             print(f"  {key(s):32s} J max dev {r['J_max_dev']:.3e}  I max dev "
                   f"{r['I_max_dev']:.3e}  (E_os/ω)/I max dev {r['J_over_I_max_dev']:.3e} "
-                  f"({r['seconds']:.0f} s)", flush=True)
+                  f"({r['seconds']:.0f} s{', reused' if r['reused'] else ''})", flush=True)
     rows.sort(key=lambda r: (r["cells"], r["dz"], r["T"]))
     fits = {}
     for cells, a, Ts in cfg["slope"]:
@@ -118,8 +120,9 @@ def main(argv=None):
                 name: loglog_slope([r["T"] for r in win], [r[name] for r in win])
                 for name in ("J_max_dev", "I_max_dev", "J_osc_max")}
     result = dict(case=CASE, profile=PROFILE, rows=rows, fits=fits,
-                  limit=0.1 * abs(rows[0]["E_os_change"]),
-                  wall_time_s=time.perf_counter() - t0)
+                  limit=0.1 * min(abs(r["E_os_change"]) for r in rows),
+                  wall_time_s=time.perf_counter() - t0,
+                  run_time_s=sum(r["seconds"] for r in rows))
     report(result, cfg)
     out_json = ROOT / "output" / f"study_eos_floor{suffix}.json"
     out_json.write_text(json.dumps(result, indent=1))
@@ -127,7 +130,7 @@ def main(argv=None):
            else ROOT / "docs" / "figures" / "adiabatic_eos_floor.png")
     figure(result, cfg, fig)
     print(f"wrote {out_json.relative_to(ROOT)} and {fig.relative_to(ROOT)} "
-          f"({result['wall_time_s']:.0f} s)")
+          f"({result['wall_time_s']:.0f} s; the runs' own time {result['run_time_s']:.0f} s)")
     return result
 
 
@@ -173,13 +176,15 @@ def figure(result, cfg, path):
                            label=f"max dev E_os/ω, {cells} cells, a = {a:g}")
         ax[1].loglog(T, [r["I_max_dev"] for r in sel], "s:", color=ln.get_color(), lw=0.8,
                      label=f"max dev I, {cells} cells")
-        ax[1].axhline(max(r["J_over_I_max_dev"] for r in sel), color=ln.get_color(), lw=0.6,
-                      ls="--", label=f"floor, {cells} cells")
+        fT = min(sel, key=lambda r: abs(r["T"] - cfg["floor_T"]))
+        ax[1].axhline(fT["J_over_I_max_dev"], color=ln.get_color(), lw=0.6, ls="--",
+                      label=f"floor at T = {fT['T']:g}, {cells} cells")
     cells, a, Ts = cfg["slope"][-1]
     T = np.array(Ts)
     ref = [r for r in result["rows"] if (r["cells"], r["dz"], r["T"]) == (cells, a, Ts[1])]
     ax[1].loglog(T, ref[0]["J_max_dev"] * Ts[1] / T, "k:", label="∝ 1/T")
     ax[1].set_xlabel("ramp length T")
+    ax[1].set_ylabel("max deviation from the start during the ramp")
     ax[1].set_title("during the ramp (sin²)")
     ax[1].legend(fontsize=6)
     save_figure(fig, path)

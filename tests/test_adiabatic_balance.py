@@ -80,7 +80,7 @@ def test_sin2_activation_leaves_less_than_the_bump_at_moderate_ft(shared_tmp, f_
 
 
 def column_probe(outdir, T, comm=None, steps_after=20.0, dt=0.02, cells=32,
-                 case_name="column_probe_heating.yaml", q_int=23.5):
+                 case_name="column_probe_heating.yaml", q_int=23.5, **overrides):
     """cases/column_probe_heating.yaml on 32 cells (Δt = 0.02 is stable there): the probe at
     z = 1 heated alone, the same heat over every T (θ 0.5 → 2.8: Q0·T/2 = q_int, 23.5 with
     (3.7)'s Q/π*, 2.3 for column_probe_theta_heating.yaml's dθ/dt = Q); probes recorded every
@@ -88,7 +88,7 @@ def column_probe(outdir, T, comm=None, steps_after=20.0, dt=0.02, cells=32,
     q0 = q_int / (0.5 * T)
     case = load(case_name, grid_cells=f"[{cells}]", time_dt=dt,
                 heating_period=T, heating_Q0=q0, time_steps=int(round((T + steps_after) / dt)),
-                output_every=50, output_probes_every=5, output_progress="false")
+                output_every=50, output_probes_every=5, output_progress="false", **overrides)
     s, d = run(case, outdir, comm)
     assert s["status"] == "ok" and s["max_speed_final"] <= 1e-9  # the column stays at rest
     assert d["probes/time"].shape[0] == case.time.steps // 5 + 1  # output.probes_every
@@ -152,17 +152,21 @@ def test_eos_over_omega_is_invariant_when_theta_is_a_slow_parameter(theta_ramps)
 
 
 @pytest.mark.once_at_two
-def test_eos_over_omega_floor_is_a_function_of_the_state(theta_ramps):
-    """What bounds E_os/ω's fall with T (scripts/study_eos_floor.py): (E_os/ω)/I depends on
-    where Z_eq is and on the orbit's energy, not on how fast θ got there.  Its largest
-    departure from its start during the ramp is the same for T = 50 and 100 (7.6e-3 on these
-    32 cells, 1 % apart) and so is its net change after the ramp (−5.63e-3, to 1e-7), while
-    I's own deviation falls 3.9×."""
+def test_eos_over_omega_floor_is_a_grid_effect_of_the_state(theta_ramps, shared_module_tmp):
+    """What bounds E_os/ω's fall with T (scripts/study_eos_floor.py): (E_os/ω)/I departs from
+    its start by an amount set by where Z_eq is (and the orbit's energy), not by how fast θ got
+    there.  On 32 cells its largest departure during the ramp is 7.63e-3 at T = 50 and 7.55e-3
+    at T = 100, and its net change after the ramp −5.633e-3 at both (while I's own deviation
+    falls 3.9×).  It is the spline grid's: on 64 cells it is 2.56e-3 and −1.64e-3 (3.0× and
+    3.4× smaller; a grid-independent departure would not move)."""
     fast, slow = theta_ramps[50.0], theta_ramps[100.0]
-    assert slow["J_over_I_max_dev"] == pytest.approx(fast["J_over_I_max_dev"], rel=0.05)
-    assert slow["J_over_I_net"] == pytest.approx(fast["J_over_I_net"], rel=1e-3)
-    assert slow["J_over_I_max_dev"] >= 1e-3  # the 32-cell spline's offset, not round-off
-    assert fast["I_max_dev"] >= 1.6 * slow["I_max_dev"]
+    assert slow["J_over_I_max_dev"] == pytest.approx(fast["J_over_I_max_dev"], rel=0.03)
+    assert slow["J_over_I_net"] == pytest.approx(fast["J_over_I_net"], rel=1e-4)
+    assert slow["J_over_I_max_dev"] >= 1e-3  # not round-off
+    fine = column_probe(shared_module_tmp / "theta_T50_c64", 50.0, dt=0.01, cells=64,
+                        case_name="column_probe_theta_heating.yaml", q_int=2.3)[0]
+    assert fine["J_over_I_max_dev"] <= fast["J_over_I_max_dev"] / 2.5
+    assert abs(fine["J_over_I_net"]) <= abs(fast["J_over_I_net"]) / 2.5
 
 
 @pytest.mark.parametrize("splitting", ["midpoint", "strang", "lagged"])

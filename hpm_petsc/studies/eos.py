@@ -18,9 +18,9 @@ paper's π⁰ = 10 + 1/z²).
 With dθ/dt = Q (heating.rate: theta) θ is a slow function of time along the orbit and the
 action I itself (E_os/ω at small amplitude) is the invariant: probe_response also gives
 I_max_dev, I_net and J_osc_max (E_os/ω minus its one-period mean).  J_over_I_max_dev and
-J_over_I_net measure (E_os/ω)/I against its start: a function of Z_eq and the orbit's energy
-alone (I is computed from E_os in the frozen field), so E_os/ω's max deviation tends to it,
-not to zero, as the ramp gets slower (scripts/study_eos_floor.py).
+J_over_I_net measure (E_os/ω)/I against its start.  I is computed from E_os in the frozen
+field, so this is nearly a function of Z_eq and the orbit's energy alone, and E_os/ω's max
+deviation tends to it, not to zero, as the ramp gets slower (scripts/study_eos_floor.py).
 
 I_π = I/π*(Z_eq), with I the orbit's action (diagnostics/buoyancy.py), is the same invariant
 without the small-amplitude form: E_os/ω takes ω at the equilibrium, the orbit sees the
