@@ -3,13 +3,14 @@ once it is lowered (issue 8, acceptance 2; a study, not a test — docs/adiabati
 
 study_eos.py's theta series (128 cells, a = 0.06) finds E_os/ω's max deviation during the ramp
 falling like T^−0.3 over T = 400 … 3200 while the action I falls like 1/T: E_os/ω departs from
-I by an amount that depends on where Z_eq is, not on T.  This script runs the same case
+I by an amount that depends on where Z_eq is, nearly not on T.  This script runs the same case
 (cases/column_probe_theta_heating.yaml, sin² ramps, Q0·T/2 = 2.3) on finer grids and at smaller
 amplitudes:
 
     floor   T = 800: the largest |(E_os/ω)/I ÷ its start − 1| during the ramp (nearly
-            independent of T: a function of Z_eq and the amplitude), on 128, 256 and 512 cells at a = 0.02 and
-            0.06 (and 0.03 on 256): the grid's part and the finite-amplitude part;
+            independent of T: a function of Z_eq and the amplitude), on 128, 256 and 512
+            cells at a = 0.02 and 0.06 (and 0.03 on 256): the grid's part and the
+            finite-amplitude part;
     slope   a = 0.02 on 256 cells (T = 400 … 3200) and 512 cells (T = 400 … 6400): E_os/ω's
             max deviation and its ln-ln slope against T over T = 800 … 3200 (three ramp
             lengths), 800 … 6400 and 1600 … 6400.

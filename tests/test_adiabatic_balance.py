@@ -156,17 +156,22 @@ def test_eos_over_omega_floor_is_a_grid_effect_of_the_state(theta_ramps, shared_
     """What bounds E_os/ω's fall with T (scripts/study_eos_floor.py): (E_os/ω)/I departs from
     its start by an amount set by where Z_eq is (and the orbit's energy), not by how fast θ got
     there.  On 32 cells its largest departure during the ramp is 7.63e-3 at T = 50 and 7.55e-3
-    at T = 100, and its net change after the ramp −5.633e-3 at both (while I's own deviation
-    falls 3.9×).  It is the spline grid's: on 64 cells it is 2.56e-3 and −1.64e-3 (3.0× and
-    3.4× smaller; a grid-independent departure would not move)."""
+    at T = 100 (I's own deviation falls 3.9×, asserted above).  It is the spline grid's, not
+    the time step's: at Δt = 0.01 instead of 0.02 it is the same 7.6326e-3 (to 1e-5), and on
+    64 cells at that Δt it is 2.56e-3, with the net change after the ramp −1.64e-3 against
+    −5.633e-3 (3.0× and 3.4× smaller)."""
     fast, slow = theta_ramps[50.0], theta_ramps[100.0]
     assert slow["J_over_I_max_dev"] == pytest.approx(fast["J_over_I_max_dev"], rel=0.03)
-    assert slow["J_over_I_net"] == pytest.approx(fast["J_over_I_net"], rel=1e-4)
     assert slow["J_over_I_max_dev"] >= 1e-3  # not round-off
-    fine = column_probe(shared_module_tmp / "theta_T50_c64", 50.0, dt=0.01, cells=64,
-                        case_name="column_probe_theta_heating.yaml", q_int=2.3)[0]
-    assert fine["J_over_I_max_dev"] <= fast["J_over_I_max_dev"] / 2.5
-    assert abs(fine["J_over_I_net"]) <= abs(fast["J_over_I_net"]) / 2.5
+    half_dt = {cells: column_probe(shared_module_tmp / f"theta_T50_c{cells}_dt0.01", 50.0,
+                                   dt=0.01, cells=cells, q_int=2.3,
+                                   case_name="column_probe_theta_heating.yaml")[0]
+               for cells in (32, 64)}
+    coarse, fine = half_dt[32], half_dt[64]
+    assert coarse["J_over_I_max_dev"] == pytest.approx(fast["J_over_I_max_dev"], rel=1e-3)
+    assert coarse["J_over_I_net"] == pytest.approx(fast["J_over_I_net"], rel=1e-3)
+    assert fine["J_over_I_max_dev"] <= coarse["J_over_I_max_dev"] / 2.5
+    assert abs(fine["J_over_I_net"]) <= abs(coarse["J_over_I_net"]) / 2.5
 
 
 @pytest.mark.parametrize("splitting", ["midpoint", "strang", "lagged"])
