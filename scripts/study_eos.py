@@ -39,9 +39,9 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from hpm_petsc.studies.eos import loglog_slope, probe_response, profile_integral  # noqa: E402
+from hpm_petsc.studies.eos import loglog_slope, probe_run, ramp_options  # noqa: E402
 from hpm_petsc.studies.runs import (  # noqa: E402
-    cached_run, save_figure, singleton_env, study_arguments)
+    save_figure, singleton_env, study_arguments)
 
 ENV = singleton_env()
 SERIES = {  # case, Q0·∫s dt (θ of the probe 0.5 → 2.8), Δt
@@ -63,27 +63,15 @@ def key(s):
 
 
 def options(s):
-    q0 = SERIES[s["series"]]["Q_int"] / (s["T"] * profile_integral(s["profile"]))
-    steps = int(round((s["T"] + AFTER) / s["dt"]))
-    return ["-heating_profile", s["profile"], "-heating_period", f"{s['T']:g}",
-            "-heating_Q0", f"{q0:.17g}", "-time_dt", f"{s['dt']:g}", "-time_steps", str(steps),
-            "-output_every", str(max(steps // 200, 1)),
-            "-output_probes_every", str(int(round(RECORD / s["dt"])))] + (
-                ["-probes", f"[{{z: 1.0, dz: {s['dz']:g}}}]"] if "dz" in s else [])
+    return ramp_options(s["profile"], s["T"], s["dt"], SERIES[s["series"]]["Q_int"], AFTER,
+                        RECORD, 200) + (
+        ["-probes", f"[{{z: 1.0, dz: {s['dz']:g}}}]"] if "dz" in s else [])
 
 
 def run_one(s, outroot, reuse):
-    out = outroot / key(s)
-    t0 = time.perf_counter()
-    code, msg, _ = cached_run(
-        [sys.executable, "-m", "hpm_petsc", ROOT / SERIES[s["series"]]["case"],
-         "-output_plots", "false", "-output_progress", "false"], out, options(s), reuse, ENV,
-        ROOT)
-    if code != 0:
-        raise SystemExit(f"study_eos: {key(s)} failed (exit {code}): {msg}")
-    from hpm_petsc.io.diagnostics import read_diagnostics
-    r = probe_response(read_diagnostics(out / "diagnostics.h5"), s["T"])
-    r.update(seconds=time.perf_counter() - t0)
+    r = probe_run([sys.executable, "-m", "hpm_petsc", ROOT / SERIES[s["series"]]["case"],
+                   "-output_plots", "false", "-output_progress", "false"],
+                  outroot / key(s), options(s), reuse, s["T"], ENV, ROOT)
     return s, r
 
 

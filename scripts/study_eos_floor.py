@@ -33,9 +33,9 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from hpm_petsc.studies.eos import loglog_slope, probe_response, profile_integral  # noqa: E402
+from hpm_petsc.studies.eos import loglog_slope, probe_run, ramp_options  # noqa: E402
 from hpm_petsc.studies.runs import (  # noqa: E402
-    cached_run, save_figure, singleton_env, study_arguments)
+    save_figure, singleton_env, study_arguments)
 
 ENV = singleton_env()
 CASE = "cases/column_probe_theta_heating.yaml"
@@ -58,28 +58,14 @@ def key(s):
 
 
 def options(s):
-    q0 = Q_INT / (s["T"] * profile_integral(PROFILE))
-    steps = int(round((s["T"] + AFTER) / s["dt"]))
-    return ["-heating_profile", PROFILE, "-heating_period", f"{s['T']:g}",
-            "-heating_Q0", f"{q0:.17g}", "-time_dt", f"{s['dt']:g}", "-time_steps", str(steps),
-            "-output_every", str(max(steps // 20, 1)),
-            "-output_probes_every", str(int(round(RECORD / s["dt"]))),
-            "-grid_cells", f"[{s['cells']}]", "-probes", f"[{{z: 1.0, dz: {s['dz']:g}}}]"]
+    return ramp_options(PROFILE, s["T"], s["dt"], Q_INT, AFTER, RECORD, 20) + [
+        "-grid_cells", f"[{s['cells']}]", "-probes", f"[{{z: 1.0, dz: {s['dz']:g}}}]"]
 
 
 def run_one(s, outroot, reuse):
-    out = outroot / key(s)
-    code, msg, seconds = cached_run(
-        [sys.executable, "-m", "hpm_petsc", ROOT / CASE, "-output_plots", "false",
-         "-output_progress", "false"], out, options(s), reuse, ENV, ROOT)
-    if code != 0:
-        raise SystemExit(f"study_eos_floor: {key(s)} failed (exit {code}): {msg}")
-    from hpm_petsc.io.diagnostics import read_diagnostics
-    d = read_diagnostics(out / "diagnostics.h5")
-    r = probe_response(d, s["T"])
-    # the run's own wall time (from its summary.json, also for a run kept by --reuse)
-    r.update(seconds=json.loads((out / "summary.json").read_text())["wall_time_s"],
-             reused=seconds is None)
+    r = probe_run([sys.executable, "-m", "hpm_petsc", ROOT / CASE, "-output_plots", "false",
+                   "-output_progress", "false"], outroot / key(s), options(s), reuse, s["T"],
+                  ENV, ROOT)
     return s, r
 
 

@@ -76,6 +76,35 @@ def probe_response(series, T, probe=0):
         z_eq_initial=float(z[0]), z_eq_final=float(z[after].mean()))
 
 
+def ramp_options(profile, T, dt, q_int, after, record, fields):
+    """The command-line options of one heating ramp of the probe cases (scripts/study_eos.py,
+    study_eos_floor.py): Q0 = q_int/(T ∫s), the same heat for every T and profile; T + after
+    time units at dt; about `fields` field outputs; probes recorded every `record` time units."""
+    q0 = q_int / (T * profile_integral(profile))
+    steps = int(round((T + after) / dt))
+    return ["-heating_profile", profile, "-heating_period", f"{T:g}",
+            "-heating_Q0", f"{q0:.17g}", "-time_dt", f"{dt:g}", "-time_steps", str(steps),
+            "-output_every", str(max(steps // fields, 1)),
+            "-output_probes_every", str(int(round(record / dt)))]
+
+
+def probe_run(cmd, out, opts, reuse, T, env, cwd):
+    """Run cmd + opts into out (studies.runs.cached_run: kept with reuse) and measure its probe
+    with probe_response over the ramp [0, T].  Adds `seconds`, the run's own wall time (from its
+    summary.json, so also for a run kept by --reuse), and `reused`.  A failed run exits the
+    study with one line naming out."""
+    import json
+    from hpm_petsc.io.diagnostics import read_diagnostics
+    from hpm_petsc.studies.runs import cached_run
+    code, msg, seconds = cached_run(cmd, out, opts, reuse, env, cwd)
+    if code != 0:
+        raise SystemExit(f"{out.name} failed (exit {code}): {msg}")
+    r = probe_response(read_diagnostics(out / "diagnostics.h5"), T)
+    r.update(seconds=json.loads((out / "summary.json").read_text())["wall_time_s"],
+             reused=seconds is None)
+    return r
+
+
 def period_mean(t, x, omega):
     """x averaged over one local oscillation period 2π/ω(t), centred (the slow part of x; the
     edges use what the record holds)."""
