@@ -9,17 +9,23 @@ amplitudes:
 
     floor   T = 800: the largest |(E_os/ω)/I ÷ its start − 1| during the ramp (nearly
             independent of T: a function of Z_eq and the amplitude), on 128, 256 and 512
-            cells at a = 0.02 and 0.06 (and 0.03 on 256): the grid's part and the
-            finite-amplitude part;
-    slope   a = 0.02 on 256 cells (T = 400 … 3200) and 512 cells (T = 400 … 6400): E_os/ω's
-            max deviation and its ln-ln slope against T over T = 800 … 3200 (three ramp
-            lengths), 800 … 6400 and 1600 … 6400.
+            cells at a = 0.02 and 0.06 (and 0.005, 0.01, 0.03 on 256, 0.01 on 512): the
+            grid's part and the finite-amplitude part; and the same with ω_orbit, the
+            orbit's own frequency (diagnostics/buoyancy.py), in place of ω at Z_eq;
+    slope   a = 0.02 on 256 cells (T = 400 … 3200) and 512 cells (T = 400 … 6400), and
+            a = 0.01 on 512 cells (T = 400 … 6400): E_os/ω's max deviation and its ln-ln
+            slope against T over T = 400 … 3200, 800 … 3200 (three ramp lengths),
+            800 … 6400, 1600 … 6400 and 400 … 6400, with the local slopes; and the same for
+            E_c/ω_orbit, E_os about the orbit's lag-corrected centre over ω_orbit
+            (studies/eos.py);
+    continuum  the same ramps for the probe without the grid (studies/eos.py continuum_probe,
+            RK4 in the column's π⁰ = 10 + 1/Z²): what the measures give with no spline.
 
 Δt is the acoustic limit's: 0.005, 0.0025 and 0.00125 on 128, 256 and 512 cells.
 
     python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
-14 runs, ≈ 95 min of run time, ≈ 55 min with --jobs 2 (the T = 6400 run on 512 cells alone
-≈ 33 min); --quick: 128 cells,
+21 runs, ≈ 3 h of run time, ≈ 1 h 40 min with --jobs 2 (each T = 6400 run on 512 cells
+alone ≈ 33 min); --quick: 128 cells,
 T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
 docs/figures/adiabatic_eos_floor.png (--quick: output/study_eos_floor_quick.png).
 """
@@ -33,7 +39,8 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from hpm_petsc.studies.eos import loglog_slope, probe_run, ramp_options  # noqa: E402
+from hpm_petsc.studies.eos import (  # noqa: E402
+    continuum_probe, loglog_slope, probe_response, probe_run, ramp_options)
 from hpm_petsc.studies.runs import (  # noqa: E402
     save_figure, singleton_env, study_arguments)
 
@@ -44,11 +51,15 @@ AFTER = 50.0
 RECORD = 0.05
 DT = {128: 0.005, 256: 0.0025, 512: 0.00125}  # the acoustic limit on each grid
 PROFILE = "sin2"
-SETS = {"full": dict(floor_T=800.0, floor=((128, 0.02), (128, 0.06), (256, 0.02), (256, 0.03),
-                                           (256, 0.06), (512, 0.02), (512, 0.06)),
+FITTED = ("J_max_dev", "I_max_dev", "J_osc_max", "J_orbit_max_dev", "J_centred_max_dev")
+SETS = {"full": dict(floor_T=800.0, floor=((128, 0.02), (128, 0.06), (256, 0.005), (256, 0.01),
+                                           (256, 0.02), (256, 0.03), (256, 0.06), (512, 0.01),
+                                           (512, 0.02), (512, 0.06)),
                      slope=((256, 0.02, (400.0, 800.0, 1600.0, 3200.0)),
-                            (512, 0.02, (400.0, 800.0, 1600.0, 3200.0, 6400.0))),
-                     windows=((800.0, 3200.0), (800.0, 6400.0), (1600.0, 6400.0))),
+                            (512, 0.02, (400.0, 800.0, 1600.0, 3200.0, 6400.0)),
+                            (512, 0.01, (400.0, 800.0, 1600.0, 3200.0, 6400.0))),
+                     windows=((400.0, 3200.0), (800.0, 3200.0), (800.0, 6400.0), (1600.0, 6400.0),
+                              (400.0, 6400.0))),
         "quick": dict(floor_T=100.0, floor=((128, 0.06),), slope=((128, 0.06, (100.0, 200.0)),),
                       windows=((100.0, 200.0),))}
 
@@ -105,8 +116,18 @@ def main(argv=None):
                 continue
             fits[f"c{cells}_a{a:g}_T{lo:g}-{hi:g}"] = {
                 name: loglog_slope([r["T"] for r in win], [r[name] for r in win])
-                for name in ("J_max_dev", "I_max_dev", "J_osc_max")}
-    result = dict(case=CASE, profile=PROFILE, rows=rows, fits=fits,
+                for name in FITTED if all(np.isfinite(r[name]) for r in win)}
+    continuum = []
+    for a, T in sorted({(a, T) for _, a, Ts in cfg["slope"] for T in Ts}
+                       | {(a, cfg["floor_T"]) for _, a in cfg["floor"]}):
+        continuum.append(dict(dz=a, T=T, **probe_response(
+            continuum_probe(T, a, q_int=Q_INT, after=AFTER, record=RECORD), T)))
+    for a in sorted({a for _, a, _ in cfg["slope"]}):
+        win = [r for r in continuum if r["dz"] == a]
+        fits[f"continuum_a{a:g}"] = {name: loglog_slope([r["T"] for r in win],
+                                                       [r[name] for r in win])
+                                     for name in FITTED}
+    result = dict(case=CASE, profile=PROFILE, rows=rows, continuum=continuum, fits=fits,
                   limit=0.1 * min(abs(r["E_os_change"]) for r in rows),
                   wall_time_s=time.perf_counter() - t0,
                   run_time_s=sum(r["seconds"] for r in rows))
@@ -124,17 +145,34 @@ def main(argv=None):
 def report(result, cfg):
     print(f"\n{'cells':>5s} {'dt':>7s} {'a':>5s} {'T':>6s} {'Δω/ω':>8s} {'ΔE_os/E':>8s} "
           f"{'J maxdev':>9s} {'J osc':>9s} {'I maxdev':>9s} {'ratio dev':>9s} {'ratio net':>9s} "
-          f"{'I net':>9s}")
+          f"{'I net':>9s} {'orb/I dev':>9s} {'orb dev':>9s} {'centred':>9s}")
     for r in result["rows"]:
         print(f"{r['cells']:5d} {r['dt']:7.5f} {r['dz']:5.3f} {r['T']:6.0f} "
               f"{r['omega_change']:+8.4f} {r['E_os_change']:+8.4f} {r['J_max_dev']:9.3e} "
               f"{r['J_osc_max']:9.3e} {r['I_max_dev']:9.3e} {r['J_over_I_max_dev']:9.3e} "
-              f"{r['J_over_I_net']:+9.2e} {r['I_net']:+9.2e}")
+              f"{r['J_over_I_net']:+9.2e} {r['I_net']:+9.2e} {r['J_orbit_over_I_max_dev']:9.3e} "
+              f"{r['J_orbit_max_dev']:9.3e} {r['J_centred_max_dev']:9.3e}")
     print(f"\nlimit (1/10 of |ΔE_os/E_os|): {result['limit']:.4f}")
     print("slopes of ln(max dev) against ln T (R²):")
     for k, f in result["fits"].items():
         print(f"  {k:24s} " + "  ".join(
             f"{n} {f[n]['slope']:+.3f} ({f[n]['r2']:.3f})" for n in f))
+    print("\nthe continuum probe (hpm_petsc.studies.eos.continuum_probe: no grid, RK4):")
+    for r in result["continuum"]:
+        print(f"  a {r['dz']:5.3f} T {r['T']:6.0f}  E_os/ω {r['J_max_dev']:9.3e}  I {r['I_max_dev']:9.3e}"
+              f"  (E_os/ω)/I {r['J_over_I_max_dev']:9.3e}  centred {r['J_centred_max_dev']:9.3e}")
+    print("local slopes (one doubling of T to the next):")
+    series = [(f"c{cells}_a{a:g}", [r for r in result["rows"] if r["cells"] == cells
+                                   and r["dz"] == a and r["T"] in Ts])
+              for cells, a, Ts in cfg["slope"]]
+    series += [(f"continuum_a{a:g}", [r for r in result["continuum"] if r["dz"] == a])
+               for a in sorted({a for _, a, _ in cfg["slope"]})]
+    for label, sel in series:
+        for name in FITTED:
+            y = [r[name] for r in sel]
+            if len(y) > 1 and all(np.isfinite(y)):
+                loc = np.diff(np.log(y)) / np.diff(np.log([r["T"] for r in sel]))
+                print(f"  {label:16s} {name:18s} " + " ".join(f"{v:+.2f}" for v in loc))
 
 
 def figure(result, cfg, path):
@@ -146,33 +184,51 @@ def figure(result, cfg, path):
           and (r["cells"], r["dz"]) in set(map(tuple, cfg["floor"]))]
     for a in sorted({r["dz"] for r in fl}):
         sel = sorted((r for r in fl if r["dz"] == a), key=lambda r: r["cells"])
-        ax[0].loglog([3.0 / r["cells"] for r in sel], [r["J_over_I_max_dev"] for r in sel], "o-",
-                     label=f"a = {a:g}")
-    small = sorted((r for r in fl if r["dz"] == min(r["dz"] for r in fl)), key=lambda r: r["cells"])
-    dz = np.array([3.0 / r["cells"] for r in small])
-    ax[0].loglog(dz, small[-1]["J_over_I_max_dev"] * (dz / dz[-1]) ** 2, "k:", label="∝ Δz²")
+        ln, = ax[0].loglog([3.0 / r["cells"] for r in sel], [r["J_over_I_max_dev"] for r in sel],
+                           "o-", label=f"ω at Z_eq, a = {a:g}")
+        orb = [r for r in sel if np.isfinite(r["J_orbit_over_I_max_dev"])]
+        if orb:
+            ax[0].loglog([3.0 / r["cells"] for r in orb], [r["J_orbit_over_I_max_dev"] for r in orb],
+                         "x--", color=ln.get_color(), label=f"ω_orbit, a = {a:g}")
+        cont = [r for r in result["continuum"] if r["dz"] == a and r["T"] == cfg["floor_T"]]
+        if cont:
+            ax[0].axhline(cont[0]["J_over_I_max_dev"], color=ln.get_color(), lw=0.6, ls=":")
+    full = max({r["dz"] for r in fl}, key=lambda a: (sum(r["dz"] == a for r in fl), -a))
+    ref0 = sorted((r for r in fl if r["dz"] == full), key=lambda r: r["cells"])
+    dz = np.array([3.0 / r["cells"] for r in ref0])
+    ax[0].loglog(dz, ref0[-1]["J_over_I_max_dev"] * (dz / dz[-1]) ** 2, "k:", label="∝ Δz²")
     ax[0].set_xlabel("Δz")
-    ax[0].set_ylabel("max |(E_os/ω)/I ÷ start − 1|")
-    ax[0].set_title(f"the floor of E_os/ω (T = {cfg['floor_T']:g})")
+    ax[0].set_ylabel("max |(E_os/ω)/I ÷ start − 1|  (o: ω at Z_eq, x: ω_orbit)")
+    ax[0].set_title(f"the floor of E_os/ω (T = {cfg['floor_T']:g}; dotted: no grid)")
     ax[0].legend(fontsize=7)
+    top = max(c for c, _, _ in cfg["slope"])
     for cells, a, Ts in cfg["slope"]:
+        if cells != top:  # the finest grid only (all series are in the JSON and the report)
+            continue
         sel = [r for r in result["rows"] if r["cells"] == cells and r["dz"] == a
                and r["T"] in Ts]
         T = [r["T"] for r in sel]
         ln, = ax[1].loglog(T, [r["J_max_dev"] for r in sel], "o-",
-                           label=f"max dev E_os/ω, {cells} cells, a = {a:g}")
-        ax[1].loglog(T, [r["I_max_dev"] for r in sel], "s:", color=ln.get_color(), lw=0.8,
-                     label=f"max dev I, {cells} cells")
+                           label=f"E_os/ω (ω at Z_eq, about Z_eq), {cells} cells, a = {a:g}")
         fT = min(sel, key=lambda r: abs(r["T"] - cfg["floor_T"]))
         ax[1].axhline(fT["J_over_I_max_dev"], color=ln.get_color(), lw=0.6, ls="--",
-                      label=f"floor at T = {fT['T']:g}, {cells} cells")
+                      label=f"its floor, (E_os/ω)/I at T = {fT['T']:g}")
+        if all(np.isfinite(r["J_centred_max_dev"]) for r in sel):
+            ax[1].loglog(T, [r["J_centred_max_dev"] for r in sel], "^-", color=ln.get_color(),
+                         lw=1.6, label=f"E_c/ω_orbit (about the orbit's centre), a = {a:g}")
+            ax[1].axhline(fT["J_orbit_over_I_max_dev"], color=ln.get_color(), lw=0.6, ls="-.",
+                          label=f"its floor, (E_os/ω_orbit)/I at T = {fT['T']:g}")
     cells, a, Ts = cfg["slope"][-1]
     T = np.array(Ts)
     ref = [r for r in result["rows"] if (r["cells"], r["dz"], r["T"]) == (cells, a, Ts[1])]
-    ax[1].loglog(T, ref[0]["J_max_dev"] * Ts[1] / T, "k:", label="∝ 1/T")
+    name = "J_centred_max_dev" if np.isfinite(ref[0]["J_centred_max_dev"]) else "J_max_dev"
+    cont = [r for r in result["continuum"] if r["dz"] == a]
+    ax[1].loglog([r["T"] for r in cont], [r["J_centred_max_dev"] for r in cont], "k-", lw=0.8,
+                 label=f"centred, continuum probe, a = {a:g}")
+    ax[1].loglog(T, ref[0][name] * Ts[1] / T, "k:", label="∝ 1/T")
     ax[1].set_xlabel("ramp length T")
     ax[1].set_ylabel("max deviation from the start during the ramp")
-    ax[1].set_title("during the ramp (sin²)")
+    ax[1].set_title(f"max deviation during the ramp (sin², {top} cells)")
     ax[1].legend(fontsize=6)
     save_figure(fig, path)
 

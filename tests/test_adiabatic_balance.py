@@ -151,8 +151,17 @@ def test_eos_over_omega_is_invariant_when_theta_is_a_slow_parameter(theta_ramps)
     assert theta_ramps[50.0]["I_max_dev"] >= 1.6 * r["I_max_dev"]
 
 
+@pytest.fixture(scope="module")
+def theta_fine(shared_module_tmp):
+    """The T = 50 theta ramp at Δt = 0.01 on 32 and 64 cells: (probe_response, series)."""
+    return {cells: column_probe(shared_module_tmp / f"theta_T50_c{cells}_dt0.01", 50.0, dt=0.01,
+                                cells=cells, q_int=2.3,
+                                case_name="column_probe_theta_heating.yaml")
+            for cells in (32, 64)}
+
+
 @pytest.mark.once_at_two
-def test_eos_over_omega_floor_is_a_grid_effect_of_the_state(theta_ramps, shared_module_tmp):
+def test_eos_over_omega_floor_is_a_grid_effect_of_the_state(theta_ramps, theta_fine):
     """What bounds E_os/ω's fall with T (scripts/study_eos_floor.py): (E_os/ω)/I departs from
     its start by an amount set by where Z_eq is (and the orbit's energy), not by how fast θ got
     there.  On 32 cells its largest departure during the ramp is 7.63e-3 at T = 50 and 7.55e-3
@@ -163,15 +172,43 @@ def test_eos_over_omega_floor_is_a_grid_effect_of_the_state(theta_ramps, shared_
     fast, slow = theta_ramps[50.0], theta_ramps[100.0]
     assert slow["J_over_I_max_dev"] == pytest.approx(fast["J_over_I_max_dev"], rel=0.03)
     assert slow["J_over_I_max_dev"] >= 1e-3  # not round-off
-    half_dt = {cells: column_probe(shared_module_tmp / f"theta_T50_c{cells}_dt0.01", 50.0,
-                                   dt=0.01, cells=cells, q_int=2.3,
-                                   case_name="column_probe_theta_heating.yaml")[0]
-               for cells in (32, 64)}
-    coarse, fine = half_dt[32], half_dt[64]
+    coarse, fine = theta_fine[32][0], theta_fine[64][0]
     assert coarse["J_over_I_max_dev"] == pytest.approx(fast["J_over_I_max_dev"], rel=1e-3)
     assert coarse["J_over_I_net"] == pytest.approx(fast["J_over_I_net"], rel=1e-3)
     assert fine["J_over_I_max_dev"] <= coarse["J_over_I_max_dev"] / 2.5
     assert abs(fine["J_over_I_net"]) <= abs(coarse["J_over_I_net"]) / 2.5
+
+
+def upward_period(t, x):
+    """The period of x's oscillation from its upward crossings of its mean (least squares on
+    the linearly interpolated crossing times)."""
+    x = x - x.mean()
+    i = np.nonzero((x[:-1] < 0) & (x[1:] >= 0))[0]
+    tc = t[i] + (t[i + 1] - t[i]) * (-x[i]) / (x[i + 1] - x[i])
+    assert len(tc) >= 4
+    return np.polyfit(np.arange(len(tc)), tc, 1)[0]
+
+
+@pytest.mark.once_at_two
+def test_orbit_frequency_and_centre_remove_the_floor_and_the_lag(theta_fine):
+    """diagnostics/buoyancy.py's ω_orbit (π over the half period ∫dZ/√(2(E − V)) in the frozen
+    field) is the frequency the probe has: after the ramp, on 32 and 64 cells, the period of
+    its oscillation gives ω_orbit to 7e-6, where ω = √(θ∂²π*(Z_eq)) is 1.0e-3 and 8.5e-4 above
+    it (the spline's curvature at Z_eq, not over the orbit's ±a).  With ω_orbit in place of ω,
+    (E_os/ω)/I departs 2.3× (32 cells) and 6.3× (64) less during the ramp: the grid's part of
+    E_os/ω's floor goes.  At T = 50 E_os/ω's deviation is mostly the orbit's lag behind the
+    accelerating equilibrium; E_os about the lag-corrected centre Z_eq − Z̈_eq/ω² over ω_orbit
+    deviates 3.6× (32) and 3.1× (64) less (hpm_petsc/studies/eos.py)."""
+    for cells, (r, d) in theta_fine.items():
+        t = np.asarray(d["probes/time"])
+        after = t > 50.0
+        measured = 2.0 * np.pi / upward_period(t[after], d["probes/dz"][after, 0])
+        orbit = d["probes/omega_orbit"][after, 0].mean()
+        local = d["probes/omega"][after, 0].mean()
+        assert measured == pytest.approx(orbit, rel=5e-5)
+        assert local / measured - 1.0 >= 5e-4
+        assert r["J_orbit_over_I_max_dev"] <= r["J_over_I_max_dev"] / (2.0 if cells == 32 else 5.0)
+        assert r["J_centred_max_dev"] <= r["J_max_dev"] / 2.5
 
 
 @pytest.mark.parametrize("splitting", ["midpoint", "strang", "lagged"])
@@ -275,3 +312,42 @@ def test_heated_slice_agrees_across_ranks(shared_tmp):
     for k, scale in [("ageostrophic_energy", np.max(self_["ageostrophic_energy"])),
                      ("kinetic", self_["kinetic"][0])] + [(k, mode_scale) for k in modes]:
         np.testing.assert_allclose(world[k], self_[k], rtol=1e-10, atol=1e-10 * scale)
+
+
+def test_smoothed_second_derivative_is_exact_for_a_cubic():
+    """studies/eos.py's Z̈_eq: the windowed quadratic (and the cubic at the ends) gives a
+    cubic's second derivative to round-off everywhere, and averages record noise down."""
+    from hpm_petsc.studies.eos import smooth_second_derivative
+    t = np.arange(0.0, 60.0, 0.05)
+    x = 0.3 + 0.2 * t - 1e-3 * t ** 2 + 4e-5 * t ** 3
+    d = smooth_second_derivative(t, x, 3.6)
+    assert np.max(np.abs(d - (-2e-3 + 24e-5 * t))) <= 1e-9
+    noise = 1e-7 * np.random.default_rng(1).standard_normal(t.size)
+    raw = np.gradient(np.gradient(noise, t), t)
+    assert np.std(smooth_second_derivative(t, noise, 3.6)[72:-72]) <= np.std(raw) / 1000
+
+
+@pytest.mark.once_at_two  # 1.5 s of RK4, needed once
+def test_continuum_probe_centred_eos_over_omega_falls_as_one_over_t():
+    """The probe without the grid (studies/eos.py continuum_probe: RK4 in π⁰ = 10 + 1/Z²,
+    dθ/dt = Q0 sin²): ω and E_os change −25 % over the ramp.  E_os about the lag-corrected
+    centre over ω_orbit keeps only the first-order adiabatic oscillation: at a = 0.01 its max
+    deviation is 5.04e-4, 2.52e-4, 1.30e-4 at T = 400, 800, 1600 (local slopes −1.00, −0.95),
+    where E_os/ω about Z_eq falls as T^−1.9 and T^−1.8 (the lag, ∝ 1/(aT²)); the action's net
+    change is ≤ 2.3e-5; after the ramp the period of the orbit gives ω_orbit to 1e-5."""
+    from hpm_petsc.studies.eos import continuum_probe, probe_response
+    Ts = (400.0, 800.0, 1600.0)
+    runs = {T: continuum_probe(T, 0.01, after=30.0) for T in Ts}
+    r = {T: probe_response(runs[T], T) for T in Ts}
+    assert r[400.0]["omega_change"] == pytest.approx(-0.25, abs=0.01)
+    centred = np.array([r[T]["J_centred_max_dev"] for T in Ts])
+    plain = np.array([r[T]["J_max_dev"] for T in Ts])
+    local = np.diff(np.log(centred)) / np.log(2.0)
+    assert np.all((local > -1.1) & (local < -0.9))
+    assert np.all(np.diff(np.log(plain)) / np.log(2.0) < -1.6)
+    assert all(abs(r[T]["I_net"]) <= 3e-5 for T in Ts)
+    d = runs[400.0]
+    t = d["probes/time"]
+    after = t > 400.0
+    measured = 2.0 * np.pi / upward_period(t[after], d["probes/dz"][after, 0])
+    assert measured == pytest.approx(d["probes/omega_orbit"][after, 0].mean(), rel=1e-5)

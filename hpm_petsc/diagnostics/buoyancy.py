@@ -19,7 +19,8 @@ adiabatic_balance.md: with θ̇ = Q/π* the heating is stronger at the top of th
 invariant is E_os/(ω π*(Z_eq)) instead).  At finite amplitude E_os/ω is the small-amplitude
 form of the action I = (1/π)∫√(2(E_os − V)) dZ over the orbit in the frozen potential, which
 is computed too (turning points by Newton, Gauss–Chebyshev quadrature).  Recorded per step: z,
-E_os, E_os_over_omega, w, dz = Z − Z_eq, omega, pi_eq = π*(Z_eq), action.  The Newton and
+E_os, E_os_over_omega, w, dz = Z − Z_eq, omega, pi_eq = π*(Z_eq), action and omega_orbit
+(the orbit's own frequency in the frozen field, 2π over its period).  The Newton and
 the gathers run on the global probe list: each point is evaluated by the rank that owns it
 and summed over ranks, so every rank holds the same values and the number of ranks does not
 change them.
@@ -36,7 +37,8 @@ NODES = 16  # Gauss–Chebyshev nodes of the action integral
 class Probes(Diagnostic):
     """Per-step rows probes/<name> for the names of per_step (ordered by probe index)."""
 
-    per_step = ("z", "E_os", "E_os_over_omega", "w", "dz", "omega", "pi_eq", "action")
+    per_step = ("z", "E_os", "E_os_over_omega", "w", "dz", "omega", "pi_eq", "action",
+                "omega_orbit")
 
     def __init__(self, run):
         bg = run.background
@@ -102,16 +104,22 @@ class Probes(Diagnostic):
                 zdot = run.heating.tendency(X, vz, t) / th * g / w2
             eos = 0.5 * (w - zdot) ** 2 + th * (vz - veq) + g * (X[:, -1] - P[:, -1])
             omega = np.where(w2 > 0, np.sqrt(w2), np.nan)
-            action = self._action(run, pi, P, th, veq, eos, omega, lo + margin, hi - margin)
+            action, orbit = self._action(run, pi, P, th, veq, eos, omega, lo + margin,
+                                         hi - margin)
             return dict(z=X[:, -1].copy(), E_os=eos, E_os_over_omega=eos / omega, w=w,
-                        dz=X[:, -1] - P[:, -1], omega=omega, pi_eq=veq, action=action)
+                        dz=X[:, -1] - P[:, -1], omega=omega, pi_eq=veq, action=action,
+                        omega_orbit=orbit)
 
     def _action(self, run, pi, P, th, veq, E, omega, lo, hi):
         """The action I = (1/π) ∫ √(2(E − V(Z))) dZ between the turning points of the frozen
-        potential V(Z) = θ[π*(Z) − π*(Z_eq)] + g(Z − Z_eq) (collective; E/ω for a harmonic
-        oscillator).  Turning points by Newton on V = E from Z_eq ± √(2E)/ω, then Gauss–
-        Chebyshev (2nd kind) on [Z−, Z+]: the exact adiabatic invariant of a probe whose θ
-        changes slowly, at any amplitude, where E_os/ω is its small-amplitude form."""
+        potential V(Z) = θ[π*(Z) − π*(Z_eq)] + g(Z − Z_eq) (E/ω for a harmonic oscillator),
+        and the orbit's angular frequency ω_orbit = π / ∫ dZ/√(2(E − V)) (collective).
+        Turning points by Newton on V = E from Z_eq ± √(2E)/ω; with Z = c + h cos φ both
+        integrals are smooth in φ on [0, π]: I by Gauss–Chebyshev of the 2nd kind, the half
+        period by the midpoint rule (Gauss–Chebyshev of the 1st kind).  I is the exact
+        adiabatic invariant of a probe whose θ changes slowly, at any amplitude, where E_os/ω
+        is its small-amplitude form; ω_orbit is the frequency the orbit has, the field's
+        curvature averaged over ±a where ω is its value at Z_eq."""
         n = self.n
         g = run.case.physics.g
         zeq = P[:, -1]
@@ -128,15 +136,24 @@ class Probes(Diagnostic):
             step = np.where(np.abs(dv) > 0, (v - E2) / dv, 0.0)
             Q[:, -1] = np.clip(Q[:, -1] - np.nan_to_num(step), lo, hi)
         zm, zp = Q[:n, -1], Q[n:, -1]
-        k = np.arange(1, NODES + 1)
-        ang = k * np.pi / (NODES + 1)
         c, h = 0.5 * (zp + zm), 0.5 * (zp - zm)
-        R = np.repeat(P, NODES, axis=0)
+        k = np.arange(1, NODES + 1)
+        ang = np.concatenate([k * np.pi / (NODES + 1), (k - 0.5) * np.pi / NODES])
+        R = np.repeat(P, 2 * NODES, axis=0)
         R[:, -1] = np.clip((c[:, None] + h[:, None] * np.cos(ang)[None, :]).ravel(), lo, hi)
-        vr = (np.repeat(th, NODES) * (self._at(run, ("value",), pi, R)[0] - np.repeat(veq, NODES))
-              + g * (R[:, -1] - np.repeat(zeq, NODES))).reshape(n, NODES)
-        integrand = np.sqrt(2.0 * np.maximum(E[:, None] - vr, 0.0)) * np.sin(ang)[None, :]
-        return np.where(ok, h / (NODES + 1) * integrand.sum(axis=1), 0.0)
+        vr = (np.repeat(th, 2 * NODES) * (self._at(run, ("value",), pi, R)[0]
+                                          - np.repeat(veq, 2 * NODES))
+              + g * (R[:, -1] - np.repeat(zeq, 2 * NODES))).reshape(n, 2 * NODES)
+        kin = 2.0 * (E[:, None] - vr)
+        sin = np.sin(ang)[None, :]
+        integrand = np.sqrt(np.maximum(kin[:, :NODES], 0.0)) * sin[:, :NODES]
+        action = np.where(ok, h / (NODES + 1) * integrand.sum(axis=1), 0.0)
+        good = ok & np.all(kin[:, NODES:] > 0, axis=1)
+        half = np.pi / NODES * h * (sin[:, NODES:] / np.sqrt(np.where(good[:, None],
+                                                                       kin[:, NODES:], 1.0))
+                                    ).sum(axis=1)
+        orbit = np.where(good & (half > 0), np.pi / np.where(half > 0, half, 1.0), np.nan)
+        return action, orbit
 
     def summary(self, run, probe_series):
         """Measured frequency of each probe next to the frozen-field prediction."""

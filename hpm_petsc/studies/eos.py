@@ -27,6 +27,21 @@ without the small-amplitude form: E_os/ω takes ω at the equilibrium, the orbit
 field's curvature over ±a, and on the spline grid the two differ by an amount that depends on
 where Z_eq sits in its cell.
 
+ω_orbit and the orbit's centre (with heating.rate: theta).  diagnostics/buoyancy.py also
+records ω_orbit, the orbit's own frequency in the frozen field (2π over its period), the
+field's curvature averaged over the orbit.  E_os/ω_orbit loses the grid's part of the floor
+(where Z_eq sits in its cell) and keeps the finite-amplitude part.  The orbit lags behind the
+accelerating equilibrium: in the frame of Z_eq it feels −Z̈_eq and oscillates about
+Z_c = Z_eq − Z̈_eq/ω², and E_os about Z_eq carries the cross term ω²(Z − Z_eq)(Z_eq − Z_c), of
+relative size 2|Z̈_eq|/(ω²a) ∝ 1/(aT²).  The energy about Z_c,
+
+    E_c = E_os + Z̈_eq (Z − Z_eq) + Z̈_eq²/(2ω²),
+
+removes it (Z̈_eq: the second derivative of the recorded Z_eq, a local quadratic fit over
+± one period, the time scale the orbit averages the spline's cell-to-cell structure over).
+E_c/ω_orbit keeps the first-order adiabatic oscillation (∝ 1/T) and what remains of the floor:
+J_orbit_max_dev, J_orbit_over_I_max_dev and J_centred_max_dev.
+
 What J_π keeps of the ramp: the first-order adiabatic oscillation (at 2ω, ∝ 1/T: J_pi_osc_max,
 J_π minus its mean over one period), the lag of the orbit behind the moving equilibrium
 (∝ 1/(aT²)) and an anharmonic offset of E_os/ω against the true action (∝ a², independent
@@ -55,7 +70,8 @@ def probe_response(series, T, probe=0):
     osc = Jp - period_mean(t, Jp, om)
     iosc = Ip - period_mean(t, Ip, om)
     ji = (J / I) / (J[0] / I[0])
-    return dict(
+    orbit = _orbit_measures(series, t, e, om, z, ramp, J, I, probe)
+    return dict(**orbit,
         omega_change=float(om[after].mean() / om[0] - 1.0),
         E_os_change=float(e[after].mean() / e[0] - 1.0),
         J_net=float(J[after].mean() / J[0] - 1.0),
@@ -74,6 +90,44 @@ def probe_response(series, T, probe=0):
         J_over_I_max_dev=float(np.max(np.abs(ji[ramp] - 1.0))),
         J_over_I_net=float(ji[after].mean() - 1.0),
         z_eq_initial=float(z[0]), z_eq_final=float(z[after].mean()))
+
+
+def _orbit_measures(series, t, e, om, zeq, ramp, J, I, probe):
+    """Max deviations during the ramp of E_os/ω_orbit, of (E_os/ω_orbit)/I and of E_c/ω_orbit
+    (E_c the energy about the orbit's lag-corrected centre; module docstring).  NaN for runs
+    recorded before probes/omega_orbit existed."""
+    names = ("J_orbit_max_dev", "J_orbit_over_I_max_dev", "J_centred_max_dev",
+             "J_centred_local_max_dev")
+    if "probes/omega_orbit" not in series:
+        return dict.fromkeys(names, float("nan"))
+    oo = np.asarray(series["probes/omega_orbit"])[:, probe]
+    dz = np.asarray(series["probes/dz"])[:, probe]
+    zdd = smooth_second_derivative(t, zeq, 2.0 * np.pi / np.nanmedian(om))
+    ec = e + zdd * dz + zdd ** 2 / (2.0 * om ** 2)
+    K, Kc, Jc = e / oo, ec / oo, ec / om
+
+    def dev(x):
+        return float(np.max(np.abs(x[ramp] / x[0] - 1.0)))
+    return dict(zip(names, (dev(K), dev(K / I), dev(Kc), dev(Jc))))
+
+
+def smooth_second_derivative(t, x, half_width):
+    """d²x/dt² from a least-squares quadratic over ± half_width about each record (Savitzky–
+    Golay on uniformly spaced t); the records closer than half_width to an end take a cubic's
+    second derivative, fitted to the first (last) full window and evaluated at each of them."""
+    t, x = np.asarray(t, float), np.asarray(x, float)
+    h = float(np.median(np.diff(t)))
+    m = max(int(round(half_width / h)), 2)
+    if len(x) < 2 * m + 1:
+        return np.gradient(np.gradient(x, t), t)
+    j = np.arange(-m, m + 1, dtype=float)
+    coef = np.linalg.pinv(np.vstack([np.ones_like(j), j, j * j]).T)[2] * 2.0 / h ** 2
+    out = np.empty_like(x)
+    out[m:-m] = np.convolve(x, coef[::-1], mode="valid")
+    for sl, edge in ((slice(0, 2 * m + 1), slice(0, m)), (slice(-2 * m - 1, None), slice(-m, None))):
+        c = np.polyfit(j, x[sl], 3)
+        out[edge] = (6.0 * c[0] * j[edge] + 2.0 * c[1]) / h ** 2
+    return out
 
 
 def ramp_options(profile, T, dt, q_int, after, record, fields):
@@ -133,3 +187,67 @@ def profile_integral(profile):
     if profile == "sin2":
         return 0.5
     return float(np.trapz(np.exp(1.0 - 1.0 / (1.0 - u * u)), u) / 2.0)
+
+
+def continuum_probe(T, a, q_int=2.3, pi_offset=10.0, z0=1.0, g=1.0, after=50.0, record=0.05,
+                    h=0.005, nodes=16):
+    """The probe of cases/column_probe_theta_heating.yaml without the grid: Z̈ = −θ(t)∂_Zπ⁰ − g
+    in the column's π⁰ = pi_offset + 1/Z², θ(0) = −g/∂_Zπ⁰(z0), dθ/dt = Q0 sin²(πt/T) on [0, T]
+    (Q0 = 2q_int/T), started at rest at Z_eq + a; classical RK4 at step h.  Returns the series
+    probe_response reads (probes/time, E_os, omega, omega_orbit, action, pi_eq, z, dz) with
+    Z_eq = (2θ/g)^(1/3), ω² = 3g/Z_eq, and the action and ω_orbit by the quadratures of
+    diagnostics/buoyancy.py on the exact potential: the continuum limit of the study's runs."""
+    import math
+    q0 = 2.0 * q_int / T
+    th0 = z0 ** 3 * g / 2.0
+
+    def theta(t):
+        s = min(t, T)
+        return th0 + q0 * (0.5 * s - T / (4.0 * math.pi) * math.sin(2.0 * math.pi * s / T))
+
+    def acc(t, z):
+        return 2.0 * theta(t) / z ** 3 - g
+
+    every = int(round(record / h))
+    n_rec = int(round((T + after) / record)) + 1
+    z, w, t = z0 + a, 0.0, 0.0
+    rec = np.empty((n_rec, 3))
+    rec[0] = t, z, w
+    for i in range(1, n_rec):
+        for _ in range(every):
+            k1z, k1w = w, acc(t, z)
+            k2z, k2w = w + 0.5 * h * k1w, acc(t + 0.5 * h, z + 0.5 * h * k1z)
+            k3z, k3w = w + 0.5 * h * k2w, acc(t + 0.5 * h, z + 0.5 * h * k2z)
+            k4z, k4w = w + h * k3w, acc(t + h, z + h * k3z)
+            z += h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z)
+            w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
+            t = i * record if _ == every - 1 else t + h
+        rec[i] = t, z, w
+    t, Z, W = rec.T
+    th = np.array([theta(x) for x in t])
+    zeq = (2.0 * th / g) ** (1.0 / 3.0)
+    om2 = 3.0 * g / zeq
+    thdot = np.where(t <= T, q0 * np.sin(np.pi * np.minimum(t, T) / T) ** 2, 0.0)
+    zdot = thdot / th * g / om2
+
+    def V(x):
+        return th[:, None] * (1.0 / x ** 2 - 1.0 / zeq[:, None] ** 2) + g * (x - zeq[:, None])
+
+    E = 0.5 * (W - zdot) ** 2 + V(Z[:, None])[:, 0]
+    amp = np.sqrt(2.0 * E / om2)
+    ends = np.stack([zeq - amp, zeq + amp], axis=1)
+    for _ in range(8):  # Newton on V = E at both turning points
+        dv = -2.0 * th[:, None] / ends ** 3 + g
+        ends -= (V(ends) - E[:, None]) / dv
+    c, hw = ends.mean(axis=1), 0.5 * (ends[:, 1] - ends[:, 0])
+    k = np.arange(1, nodes + 1)
+    a2, a1 = k * np.pi / (nodes + 1), (k - 0.5) * np.pi / nodes
+    kin2 = 2.0 * (E[:, None] - V(c[:, None] + hw[:, None] * np.cos(a2)))
+    kin1 = 2.0 * (E[:, None] - V(c[:, None] + hw[:, None] * np.cos(a1)))
+    action = hw / (nodes + 1) * (np.sqrt(np.maximum(kin2, 0.0)) * np.sin(a2)).sum(axis=1)
+    half = np.pi / nodes * hw * (np.sin(a1) / np.sqrt(kin1)).sum(axis=1)
+    col = lambda x: np.asarray(x)[:, None]  # noqa: E731  (one probe)
+    return {"probes/time": t, "probes/E_os": col(E), "probes/omega": col(np.sqrt(om2)),
+            "probes/omega_orbit": col(np.pi / half), "probes/action": col(action),
+            "probes/pi_eq": col(pi_offset + 1.0 / zeq ** 2), "probes/z": col(Z),
+            "probes/dz": col(Z - zeq)}
