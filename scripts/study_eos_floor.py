@@ -24,8 +24,8 @@ amplitudes:
 Δt is the acoustic limit's: 0.005, 0.0025 and 0.00125 on 128, 256 and 512 cells.
 
     python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
-21 runs, ≈ 3 h of run time, ≈ 1 h 40 min with --jobs 2 (each T = 6400 run on 512 cells
-alone ≈ 33 min); --quick: 128 cells,
+21 runs, ≈ 2.4 h of run time, ≈ 75 min with --jobs 2 (each T = 6400 run on 512 cells alone
+≈ 30 min); --quick: 128 cells,
 T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
 docs/figures/adiabatic_eos_floor.png (--quick: output/study_eos_floor_quick.png).
 """
@@ -103,6 +103,9 @@ def main(argv=None):
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         for s, r in pool.map(lambda s: run_one(s, outroot, args.reuse), specs_of(cfg)):
             rows.append(dict(s, **r))
+            if r["omega_orbit_failed"] > 0:
+                print(f"  {key(s)}: ω_orbit failed at {r['omega_orbit_failed']} records "
+                      "(its measures are NaN)", flush=True)
             print(f"  {key(s):32s} J max dev {r['J_max_dev']:.3e}  I max dev "
                   f"{r['I_max_dev']:.3e}  (E_os/ω)/I max dev {r['J_over_I_max_dev']:.3e} "
                   f"({r['seconds']:.0f} s{', reused' if r['reused'] else ''})", flush=True)

@@ -198,7 +198,17 @@ def test_orbit_frequency_and_centre_remove_the_floor_and_the_lag(theta_fine):
     (E_os/ω)/I departs 2.3× (32 cells) and 6.3× (64) less during the ramp: the grid's part of
     E_os/ω's floor goes.  At T = 50 E_os/ω's deviation is mostly the orbit's lag behind the
     accelerating equilibrium; E_os about the lag-corrected centre Z_eq − Z̈_eq/ω² over ω_orbit
-    deviates 3.6× (32) and 3.1× (64) less (hpm_petsc/studies/eos.py)."""
+    deviates 3.6× (32) and 3.1× (64) less (hpm_petsc/studies/eos.py).  On 64 cells, where the
+    orbit (a = 0.06) spans more than a cell, both are the gridless probe's (continuum_probe):
+    1.083e-2 against 1.096e-2 and 4.09e-4 against 4.03e-4 (the amplitude part); on 32 cells
+    (a < Δz) the departure is still 8× the gridless one."""
+    from hpm_petsc.studies.eos import continuum_probe
+    gridless = probe_response(continuum_probe(50.0, 0.06, after=20.0), 50.0)
+    fine = theta_fine[64][0]
+    assert fine["J_centred_max_dev"] == pytest.approx(gridless["J_centred_max_dev"], rel=0.03)
+    assert fine["J_orbit_over_I_max_dev"] == pytest.approx(gridless["J_orbit_over_I_max_dev"],
+                                                           rel=0.05)
+    assert theta_fine[32][0]["J_orbit_over_I_max_dev"] >= 4.0 * gridless["J_orbit_over_I_max_dev"]
     for cells, (r, d) in theta_fine.items():
         t = np.asarray(d["probes/time"])
         after = t > 50.0
@@ -316,7 +326,8 @@ def test_heated_slice_agrees_across_ranks(shared_tmp):
 
 def test_smoothed_second_derivative_is_exact_for_a_cubic():
     """studies/eos.py's Z̈_eq: the windowed quadratic (and the cubic at the ends) gives a
-    cubic's second derivative to round-off everywhere, and averages record noise down."""
+    cubic's second derivative to round-off everywhere, averages record noise down, and
+    refuses records that are not evenly spaced."""
     from hpm_petsc.studies.eos import smooth_second_derivative
     t = np.arange(0.0, 60.0, 0.05)
     x = 0.3 + 0.2 * t - 1e-3 * t ** 2 + 4e-5 * t ** 3
@@ -325,6 +336,8 @@ def test_smoothed_second_derivative_is_exact_for_a_cubic():
     noise = 1e-7 * np.random.default_rng(1).standard_normal(t.size)
     raw = np.gradient(np.gradient(noise, t), t)
     assert np.std(smooth_second_derivative(t, noise, 3.6)[72:-72]) <= np.std(raw) / 1000
+    with pytest.raises(ValueError, match="evenly spaced"):
+        smooth_second_derivative(np.r_[t, t[-1] + 0.07], np.r_[x, x[-1]], 3.6)
 
 
 @pytest.mark.once_at_two  # 1.5 s of RK4, needed once

@@ -95,12 +95,14 @@ def probe_response(series, T, probe=0):
 def _orbit_measures(series, t, e, om, zeq, ramp, J, I, probe):
     """Max deviations during the ramp of E_os/ω_orbit, of (E_os/ω_orbit)/I and of E_c/ω_orbit
     (E_c the energy about the orbit's lag-corrected centre; module docstring).  NaN for runs
-    recorded before probes/omega_orbit existed."""
+    recorded before probes/omega_orbit existed (omega_orbit_failed = −1); omega_orbit_failed
+    counts the records where ω_orbit itself is NaN (a failed turning point), NaN there too."""
     names = ("J_orbit_max_dev", "J_orbit_over_I_max_dev", "J_centred_max_dev",
              "J_centred_local_max_dev")
     if "probes/omega_orbit" not in series:
-        return dict.fromkeys(names, float("nan"))
+        return dict(dict.fromkeys(names, float("nan")), omega_orbit_failed=-1)
     oo = np.asarray(series["probes/omega_orbit"])[:, probe]
+    failed = int(np.count_nonzero(~np.isfinite(oo)))  # turning points or quadrature failed
     dz = np.asarray(series["probes/dz"])[:, probe]
     zdd = smooth_second_derivative(t, zeq, 2.0 * np.pi / np.nanmedian(om))
     ec = e + zdd * dz + zdd ** 2 / (2.0 * om ** 2)
@@ -108,7 +110,7 @@ def _orbit_measures(series, t, e, om, zeq, ramp, J, I, probe):
 
     def dev(x):
         return float(np.max(np.abs(x[ramp] / x[0] - 1.0)))
-    return dict(zip(names, (dev(K), dev(K / I), dev(Kc), dev(Jc))))
+    return dict(zip(names, (dev(K), dev(K / I), dev(Kc), dev(Jc))), omega_orbit_failed=failed)
 
 
 def smooth_second_derivative(t, x, half_width):
@@ -117,6 +119,8 @@ def smooth_second_derivative(t, x, half_width):
     second derivative, fitted to the first (last) full window and evaluated at each of them."""
     t, x = np.asarray(t, float), np.asarray(x, float)
     h = float(np.median(np.diff(t)))
+    if np.max(np.abs(np.diff(t) - h)) > 1e-6 * h:
+        raise ValueError("smooth_second_derivative: the records are not evenly spaced in t")
     m = max(int(round(half_width / h)), 2)
     if len(x) < 2 * m + 1:
         return np.gradient(np.gradient(x, t), t)
