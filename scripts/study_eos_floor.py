@@ -19,7 +19,9 @@ amplitudes:
             E_c/ω_orbit, E_os about the orbit's lag-corrected centre over ω_orbit
             (studies/eos.py);
     continuum  the same ramps for the probe without the grid (studies/eos.py continuum_probe,
-            RK4 in the column's π⁰ = 10 + 1/Z²): what the measures give with no spline.
+            RK4 in the column's π⁰ = 10 + 1/Z²): what the measures give with no spline; and,
+            gridless only, a = 0.005 and 0.0025 at T = 1600 … 25600: where E_os/ω as first
+            measured (ω at Z_eq, about Z_eq) would fall as 1/T with no grid at all.
 
 Δt is the acoustic limit's: 0.005, 0.0025 and 0.00125 on 128, 256 and 512 cells.
 
@@ -59,9 +61,11 @@ SETS = {"full": dict(floor_T=800.0, floor=((128, 0.02), (128, 0.06), (256, 0.005
                             (512, 0.02, (400.0, 800.0, 1600.0, 3200.0, 6400.0)),
                             (512, 0.01, (400.0, 800.0, 1600.0, 3200.0, 6400.0))),
                      windows=((400.0, 3200.0), (800.0, 3200.0), (800.0, 6400.0), (1600.0, 6400.0),
-                              (400.0, 6400.0))),
+                              (400.0, 6400.0)),
+                     gridless=((0.005, (1600.0, 3200.0, 6400.0, 12800.0, 25600.0)),
+                               (0.0025, (1600.0, 3200.0, 6400.0, 12800.0, 25600.0)))),
         "quick": dict(floor_T=100.0, floor=((128, 0.06),), slope=((128, 0.06, (100.0, 200.0)),),
-                      windows=((100.0, 200.0),))}
+                      windows=((100.0, 200.0),), gridless=())}
 
 
 def key(s):
@@ -90,6 +94,16 @@ def specs_of(cfg):
             s = dict(cells=cells, dt=DT[cells], dz=a, T=T)
             specs[key(s)] = s
     return sorted(specs.values(), key=lambda s: -s["T"] / s["dt"])  # the longest first
+
+
+def gridless_series(cfg):
+    """(a, Ts) of the continuum probe's slope series: each grid series' and the gridless ones,
+    the longest T range of each a."""
+    longest = {}
+    for a, Ts in [(a, Ts) for _, a, Ts in cfg["slope"]] + list(cfg["gridless"]):
+        if len(Ts) > len(longest.get(a, ())):
+            longest[a] = tuple(Ts)
+    return sorted(longest.items())
 
 
 def main(argv=None):
@@ -122,12 +136,13 @@ def main(argv=None):
                 for name in FITTED if all(np.isfinite(r[name]) for r in win)}
     continuum = []
     for a, T in sorted({(a, T) for _, a, Ts in cfg["slope"] for T in Ts}
-                       | {(a, cfg["floor_T"]) for _, a in cfg["floor"]}):
+                       | {(a, cfg["floor_T"]) for _, a in cfg["floor"]}
+                       | {(a, T) for a, Ts in cfg["gridless"] for T in Ts}):
         continuum.append(dict(dz=a, T=T, **probe_response(
             continuum_probe(T, a, q_int=Q_INT, after=AFTER, record=RECORD), T)))
-    for a in sorted({a for _, a, _ in cfg["slope"]}):
-        win = [r for r in continuum if r["dz"] == a]
-        fits[f"continuum_a{a:g}"] = {name: loglog_slope([r["T"] for r in win],
+    for a, Ts in gridless_series(cfg):
+        win = [r for r in continuum if r["dz"] == a and r["T"] in Ts]
+        fits[f"continuum_a{a:g}_T{Ts[0]:g}-{Ts[-1]:g}"] = {name: loglog_slope([r["T"] for r in win],
                                                        [r[name] for r in win])
                                      for name in FITTED}
     result = dict(case=CASE, profile=PROFILE, rows=rows, continuum=continuum, fits=fits,
@@ -168,14 +183,15 @@ def report(result, cfg):
     series = [(f"c{cells}_a{a:g}", [r for r in result["rows"] if r["cells"] == cells
                                    and r["dz"] == a and r["T"] in Ts])
               for cells, a, Ts in cfg["slope"]]
-    series += [(f"continuum_a{a:g}", [r for r in result["continuum"] if r["dz"] == a])
-               for a in sorted({a for _, a, _ in cfg["slope"]})]
+    series += [(f"continuum_a{a:g}_T{Ts[0]:g}-{Ts[-1]:g}",
+                [r for r in result["continuum"] if r["dz"] == a and r["T"] in Ts])
+               for a, Ts in gridless_series(cfg)]
     for label, sel in series:
         for name in FITTED:
             y = [r[name] for r in sel]
             if len(y) > 1 and all(np.isfinite(y)):
                 loc = np.diff(np.log(y)) / np.diff(np.log([r["T"] for r in sel]))
-                print(f"  {label:16s} {name:18s} " + " ".join(f"{v:+.2f}" for v in loc))
+                print(f"  {label:28s} {name:18s} " + " ".join(f"{v:+.2f}" for v in loc))
 
 
 def figure(result, cfg, path):
