@@ -26,8 +26,8 @@ amplitudes:
 Δt is the acoustic limit's: 0.005, 0.0025 and 0.00125 on 128, 256 and 512 cells.
 
     python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
-21 runs, ≈ 2.4 h of run time, ≈ 75 min with --jobs 2 (each T = 6400 run on 512 cells alone
-≈ 30 min); --quick: 128 cells,
+21 runs, ≈ 2.1 h of run time, ≈ 65 min with --jobs 2 (each T = 6400 run on 512 cells alone
+≈ 27 min), and ≈ 40 s of the gridless probe; --quick: 128 cells,
 T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
 docs/figures/adiabatic_eos_floor.png (--quick: output/study_eos_floor_quick.png).
 """
