@@ -278,6 +278,10 @@ def test_probe_series_agree_across_ranks(shared_tmp):
     # by ~1e-12 as above): their round-off is absolute, ~3e-11 measured
     for k in ("probes/E_os", "probes/dz"):
         np.testing.assert_allclose(world[k], self_[k], rtol=0, atol=2e-10)
+    # the orbit's action and frequency: quadratures over the same E_os (relative round-off
+    # ≈ 2e-10 / E_os ≈ 1e-6 at these amplitudes)
+    for k in ("probes/action", "probes/omega_orbit"):
+        np.testing.assert_allclose(world[k], self_[k], rtol=1e-5, atol=0)
 
 
 def probe_theta_change(tmp, case):

@@ -214,19 +214,19 @@ def continuum_probe(T, a, q_int=2.3, pi_offset=10.0, z0=1.0, g=1.0, after=50.0, 
 
     every = int(round(record / h))
     n_rec = int(round((T + after) / record)) + 1
-    z, w, t = z0 + a, 0.0, 0.0
+    z, w = z0 + a, 0.0
     rec = np.empty((n_rec, 3))
-    rec[0] = t, z, w
+    rec[0] = 0.0, z, w
     for i in range(1, n_rec):
-        for _ in range(every):
+        for j in range(every):
+            t = (i - 1) * record + j * h  # from the record's time: no drift over 10⁶ steps
             k1z, k1w = w, acc(t, z)
             k2z, k2w = w + 0.5 * h * k1w, acc(t + 0.5 * h, z + 0.5 * h * k1z)
             k3z, k3w = w + 0.5 * h * k2w, acc(t + 0.5 * h, z + 0.5 * h * k2z)
             k4z, k4w = w + h * k3w, acc(t + h, z + h * k3z)
             z += h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z)
             w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
-            t = i * record if _ == every - 1 else t + h
-        rec[i] = t, z, w
+        rec[i] = i * record, z, w
     t, Z, W = rec.T
     th = np.array([theta(x) for x in t])
     zeq = (2.0 * th / g) ** (1.0 / 3.0)
