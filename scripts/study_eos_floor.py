@@ -17,7 +17,9 @@ amplitudes:
             slope against T over T = 400 … 3200, 800 … 3200 (three ramp lengths),
             800 … 6400, 1600 … 6400 and 400 … 6400, with the local slopes; and the same for
             E_c/ω_orbit, E_os about the orbit's lag-corrected centre over ω_orbit
-            (studies/eos.py);
+            (studies/eos.py); and the orbit's lag itself (lag_components: E_os's part at
+            ω in phase with Z − Z_eq against the −2Z̈_eq a/(ω²A²) it predicts, and what
+            remains about the centre Z_c) for every run;
     continuum  the same ramps for the probe without the grid (studies/eos.py continuum_probe,
             RK4 in the column's π⁰ = 10 + 1/Z²): what the measures give with no spline; and,
             gridless only, a = 0.005 and 0.0025 at T = 1600 … 25600: where E_os/ω as first
@@ -179,6 +181,16 @@ def report(result, cfg):
     for r in result["continuum"]:
         print(f"  a {r['dz']:5.3f} T {r['T']:6.0f}  E_os/ω {r['J_max_dev']:9.3e}  I {r['I_max_dev']:9.3e}"
               f"  (E_os/ω)/I {r['J_over_I_max_dev']:9.3e}  centred {r['J_centred_max_dev']:9.3e}")
+    print("\nthe orbit's lag (studies/eos.py lag_components: E_os's part at ω in phase with"
+          "\nZ − Z_eq, largest over t = T/8 … 7T/8; predicted −2Z̈_eq a/(ω²A²); about Z_c what"
+          " E_c leaves):")
+    for label, sel in (("grid", result["rows"]), ("no grid", result["continuum"])):
+        for r in sel:
+            cells = f"c{r['cells']}" if "cells" in r else "  -"
+            print(f"  {label:7s} {cells:>4s} a {r['dz']:6.4f} T {r['T']:6.0f}  predicted "
+                  f"{r['lag_predicted_max']:9.3e}  about Z_eq {r['lag_about_eq_max']:9.3e} "
+                  f"(worst ratio − 1 {r['lag_eq_vs_predicted']:+.1e})  about Z_c "
+                  f"{r['lag_about_centre_max']:9.3e}")
     print("local slopes (one doubling of T to the next):")
     series = [(f"c{cells}_a{a:g}", [r for r in result["rows"] if r["cells"] == cells
                                    and r["dz"] == a and r["T"] in Ts])

@@ -221,6 +221,43 @@ def test_orbit_frequency_and_centre_remove_the_floor_and_the_lag(theta_fine):
         assert r["J_centred_max_dev"] <= r["J_max_dev"] / 2.5
 
 
+@pytest.fixture(scope="module")
+def theta_split(shared_module_tmp):
+    """theta_fine's 64-cell ramp with heating.splitting strang and lagged: the series."""
+    return {sp: column_probe(shared_module_tmp / f"theta_T50_c64_dt0.01_{sp}", 50.0, dt=0.01,
+                             cells=64, q_int=2.3, case_name="column_probe_theta_heating.yaml",
+                             heating_splitting=sp)[1]
+            for sp in ("strang", "lagged")}
+
+
+@pytest.mark.once_at_two
+def test_orbit_lag_is_the_predicted_cross_term_and_the_centre_removes_it(theta_fine,
+                                                                          theta_split):
+    """The orbit lags behind the accelerating equilibrium (studies/eos.py lag_components): E_os
+    about Z_eq carries −Z̈_eq(Z − Z_eq), an oscillation at ω in phase with Z − Z_eq of relative
+    size −2Z̈_eq a/(ω²A²).  On 64 cells at T = 50, a = 0.06, the fitted part is that to
+    0.1–1.6 % wherever it is ≥ 0.3 of its largest (2.84e-2); about the lag-corrected centre
+    Z_c what is left is ≤ 6.9 % of it (the next order at this fast a ramp), the gridless
+    probe's to 1.2e-4.  A force that feels θ late holds the orbit Ż_eq τ lower: heating.
+    splitting strang (τ = Δt/2) and lagged (τ = Δt) add −2Ż_eq τ a/A² about Z_c, measured at
+    0.93–1.07 × that, lagged twice strang to 0.4 %; the case's midpoint heating adds none."""
+    from hpm_petsc.studies.eos import continuum_probe, lag_components
+    T, a, dt = 50.0, 0.06, 0.01
+    mid = lag_components(theta_fine[64][1], T, a)
+    free = lag_components(continuum_probe(T, a, after=20.0), T, a)
+    pred = mid["predicted"]
+    peak = np.abs(pred).max()
+    big = np.abs(pred) >= 0.3 * peak
+    assert peak >= 0.02 and big.sum() >= 5
+    np.testing.assert_allclose(mid["about_eq"][big], pred[big], rtol=0.03)
+    assert np.abs(mid["about_centre"]).max() <= 0.1 * peak
+    assert np.abs(mid["about_centre"] - free["about_centre"]).max() <= 0.01 * peak
+    for sp, tau in (("strang", 0.5 * dt), ("lagged", dt)):
+        r = lag_components(theta_split[sp], T, a)
+        np.testing.assert_allclose((r["about_centre"] - mid["about_centre"])
+                                   / (tau * mid["per_lag"]), 1.0, atol=0.1)
+
+
 @pytest.mark.parametrize("splitting", ["midpoint", "strang", "lagged"])
 def test_theta_rate_heating_adds_the_integral_of_q(shared_tmp, splitting):
     """heating.rate: theta heats at dθ/dt = Q, not Q/π*: the probe's θ grows by Q0 ∫s dt =

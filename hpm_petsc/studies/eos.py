@@ -40,7 +40,9 @@ relative size 2|Z̈_eq|/(ω²a) ∝ 1/(aT²).  The energy about Z_c,
 removes it (Z̈_eq: the second derivative of the recorded Z_eq, a local quadratic fit over
 ± one period, the time scale the orbit averages the spline's cell-to-cell structure over).
 E_c/ω_orbit keeps the first-order adiabatic oscillation (∝ 1/T) and what remains of the floor:
-J_orbit_max_dev, J_orbit_over_I_max_dev and J_centred_max_dev.
+J_orbit_max_dev, J_orbit_over_I_max_dev and J_centred_max_dev.  lag_components measures the
+lag itself: the part of E_os/ω_orbit at ω in phase with Z − Z_eq, which the cross term predicts
+to be −2Z̈_eq a/(ω²A²), and what E_c/ω_orbit keeps of it (lag_* in probe_response).
 
 What J_π keeps of the ramp: the first-order adiabatic oscillation (at 2ω, ∝ 1/T: J_pi_osc_max,
 J_π minus its mean over one period), the lag of the orbit behind the moving equilibrium
@@ -71,6 +73,7 @@ def probe_response(series, T, probe=0):
     iosc = Ip - period_mean(t, Ip, om)
     ji = (J / I) / (J[0] / I[0])
     orbit = _orbit_measures(series, t, e, om, z, ramp, J, I, probe)
+    orbit.update(_lag_measures(series, T, probe))
     return dict(**orbit,
         omega_change=float(om[after].mean() / om[0] - 1.0),
         E_os_change=float(e[after].mean() / e[0] - 1.0),
@@ -111,6 +114,74 @@ def _orbit_measures(series, t, e, om, zeq, ramp, J, I, probe):
     def dev(x):
         return float(np.max(np.abs(x[ramp] / x[0] - 1.0)))
     return dict(zip(names, (dev(K), dev(K / I), dev(Kc), dev(Jc))), omega_orbit_failed=failed)
+
+
+def _lag_measures(series, T, probe):
+    """lag_components summed up, a the probe's start |δZ| (it starts at rest at Z_eq + a):
+    the largest |in-phase part| predicted from the lag, measured about Z_eq and about Z_c, and
+    the largest |measured/predicted − 1| about Z_eq where |predicted| ≥ 0.3 × its largest."""
+    a = abs(float(np.asarray(series["probes/dz"])[0, probe]))
+    c = lag_components(series, T, a, probe)
+    big = np.abs(c["predicted"]) >= 0.3 * np.nanmax(np.abs(c["predicted"])) \
+        if np.all(np.isfinite(c["predicted"])) else np.zeros(len(c["time"]), bool)
+    return dict(lag_predicted_max=float(np.max(np.abs(c["predicted"]))),
+                lag_about_eq_max=float(np.max(np.abs(c["about_eq"]))),
+                lag_about_centre_max=float(np.max(np.abs(c["about_centre"]))),
+                lag_eq_vs_predicted=float(np.max(np.abs(c["about_eq"][big] / c["predicted"][big]
+                                                        - 1.0))) if big.any() else float("nan"))
+
+
+PHASE_FRACTIONS = (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875)
+
+
+def lag_components(series, T, a, probe=0, half_window=4.0, fractions=PHASE_FRACTIONS):
+    """What of the orbit's lag the measures keep: at t = f·T for f in fractions, the part of
+    E_os/ω_orbit and of E_c/ω_orbit (relative to their start) that oscillates at ω in phase
+    with δZ = Z − Z_eq, from a least-squares fit over ± half_window on 1, δZ/a, ξ̇/(aω),
+    (δZ/a)² and ξ̇δZ/(a²ω), with ξ̇ = w − Ż_eq the velocity in the frame of the equilibrium
+    (Ż_eq the derivative of the recorded Z_eq).  The lab-frame w would not do: it carries
+    Ż_eq, which puts Ż_eq/(aω) × the 2ω part into the in-phase column.  About Z_eq the
+    cross term ω²δZ(Z_eq − Z_c) = −Z̈_eq δZ gives the in-phase part −2Z̈_eq a/(ω²A²) ×
+    (E_os/ω_orbit)/its start, A the orbit's amplitude (A² = 2E_c/ω², the window's mean;
+    `predicted`, Z̈_eq as in _orbit_measures); about the centre Z_c it should be gone.  A
+    force that feels θ a time τ late (heating.splitting strang: τ = Δt/2; lagged: Δt) holds
+    the orbit about Z_eq(t − τ), Ż_eq τ below Z_eq, and leaves τ × `per_lag` = −2Ż_eq τ a/A²
+    × the same ratio about Z_c.
+    Returns time, about_eq, about_centre, predicted and per_lag, one value per window (NaN
+    without probes/omega_orbit or probes/w, or where a window holds < 10 records)."""
+    t = np.asarray(series["probes/time"])
+    centres = np.array([f * T for f in fractions])
+    nan = np.full(len(centres), np.nan)
+    if "probes/omega_orbit" not in series or "probes/w" not in series:
+        return dict(time=centres, about_eq=nan, about_centre=nan, predicted=nan, per_lag=nan)
+    e = np.asarray(series["probes/E_os"])[:, probe]
+    om = np.asarray(series["probes/omega"])[:, probe]
+    oo = np.asarray(series["probes/omega_orbit"])[:, probe]
+    dz = np.asarray(series["probes/dz"])[:, probe]
+    zeq = np.asarray(series["probes/z"])[:, probe] - dz
+    zdd = smooth_second_derivative(t, zeq, 2.0 * np.pi / np.nanmedian(om))
+    xi = np.asarray(series["probes/w"])[:, probe] - np.gradient(zeq, t)
+    ec = e + zdd * dz + zdd ** 2 / (2.0 * om ** 2)
+    out = dict(time=centres)
+    for name, q in (("about_eq", e / oo), ("about_centre", ec / oo)):
+        k = q / q[0] - 1.0
+        c = []
+        for tc in centres:
+            sel = np.abs(t - tc) < half_window
+            if sel.sum() < 10:  # too few records in the window for five columns
+                c.append(np.nan)
+                continue
+            s, d = xi[sel] / (a * om[sel]), dz[sel] / a
+            A = np.vstack([np.ones_like(d), d, s, d * d, s * d]).T
+            c.append(np.linalg.lstsq(A, k[sel], rcond=None)[0][1])
+        out[name] = np.array(c)
+    at = np.array([np.argmin(np.abs(t - tc)) for tc in centres])
+    amp2 = np.array([2.0 * ec[np.abs(t - tc) < half_window].mean() for tc in centres]) \
+        / om[at] ** 2  # the orbit's amplitude², grown from a² as the ramp goes on
+    scale = 2.0 * a / amp2 * (e[at] / oo[at]) / (e[0] / oo[0])
+    out["predicted"] = -scale * zdd[at] / om[at] ** 2
+    out["per_lag"] = -scale * np.gradient(zeq, t)[at]
+    return out
 
 
 def smooth_second_derivative(t, x, half_width):
@@ -198,7 +269,8 @@ def continuum_probe(T, a, q_int=2.3, pi_offset=10.0, z0=1.0, g=1.0, after=50.0, 
     """The probe of cases/column_probe_theta_heating.yaml without the grid: Z̈ = −θ(t)∂_Zπ⁰ − g
     in the column's π⁰ = pi_offset + 1/Z², θ(0) = −g/∂_Zπ⁰(z0), dθ/dt = Q0 sin²(πt/T) on [0, T]
     (Q0 = 2q_int/T), started at rest at Z_eq + a; classical RK4 at step h.  Returns the series
-    probe_response reads (probes/time, E_os, omega, omega_orbit, action, pi_eq, z, dz) with
+    probe_response and lag_components read (probes/time, E_os, omega, omega_orbit, action, pi_eq,
+    z, dz, w) with
     Z_eq = (2θ/g)^(1/3), ω² = 3g/Z_eq, and the action and ω_orbit by the quadratures of
     diagnostics/buoyancy.py on the exact potential: the continuum limit of the study's runs."""
     import math
@@ -254,4 +326,4 @@ def continuum_probe(T, a, q_int=2.3, pi_offset=10.0, z0=1.0, g=1.0, after=50.0, 
     return {"probes/time": t, "probes/E_os": col(E), "probes/omega": col(np.sqrt(om2)),
             "probes/omega_orbit": col(np.pi / half), "probes/action": col(action),
             "probes/pi_eq": col(pi_offset + 1.0 / zeq ** 2), "probes/z": col(Z),
-            "probes/dz": col(Z - zeq)}
+            "probes/dz": col(Z - zeq), "probes/w": col(W)}
