@@ -9,27 +9,30 @@ amplitudes:
 
     floor   T = 800: the largest |(E_os/ω)/I ÷ its start − 1| during the ramp (nearly
             independent of T: a function of Z_eq and the amplitude), on 128, 256 and 512
-            cells at a = 0.02 and 0.06 (and 0.005, 0.01, 0.03 on 256, 0.01 on 512): the
-            grid's part and the finite-amplitude part; and the same with ω_orbit, the
-            orbit's own frequency (diagnostics/buoyancy.py), in place of ω at Z_eq;
+            cells at a = 0.02 and 0.06 (and 0.005, 0.01, 0.03 on 256, 0.01 on 512 and
+            1024): the grid's part and the finite-amplitude part; and the same with
+            ω_orbit, the orbit's own frequency (diagnostics/buoyancy.py), in place of ω at
+            Z_eq;
     slope   a = 0.02 on 256 cells (T = 400 … 3200) and 512 cells (T = 400 … 6400), and
-            a = 0.01 on 512 cells (T = 400 … 6400): E_os/ω's max deviation and its ln-ln
-            slope against T over T = 400 … 3200, 800 … 3200 (three ramp lengths),
-            800 … 6400, 1600 … 6400 and 400 … 6400, with the local slopes; and the same for
-            E_c/ω_orbit, E_os about the orbit's lag-corrected centre over ω_orbit
+            a = 0.01 on 512 cells (T = 400 … 6400) and 1024 cells (T = 400 … 3200):
+            E_os/ω's max deviation and its ln-ln slope against T over T = 400 … 3200,
+            800 … 3200 (three ramp lengths), 800 … 6400, 1600 … 6400 and 400 … 6400, with
+            the local slopes; and the same for E_c/ω_orbit, E_os about the orbit's
+            lag-corrected centre over ω_orbit, and E_c/ω, the same with ω at Z_eq
             (studies/eos.py); and the orbit's lag itself (lag_components: E_os's part at
-            ω in phase with Z − Z_eq against the −2Z̈_eq a/(ω²A²) it predicts, and what
-            remains about the centre Z_c) for every run;
+            ω in phase with Z − Z_eq against the −Z̈_eq a/(ω_orbit J₀) it predicts, and
+            what remains about the centre Z_c) for every run;
     continuum  the same ramps for the probe without the grid (studies/eos.py continuum_probe,
             RK4 in the column's π⁰ = 10 + 1/Z²): what the measures give with no spline; and,
             gridless only, a = 0.005 and 0.0025 at T = 1600 … 25600: where E_os/ω as first
             measured (ω at Z_eq, about Z_eq) would fall as 1/T with no grid at all.
 
-Δt is the acoustic limit's: 0.005, 0.0025 and 0.00125 on 128, 256 and 512 cells.
+Δt is the acoustic limit's: 0.005, 0.0025, 0.00125 and 0.000625 on 128, 256, 512 and 1024
+cells.
 
     python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
-21 runs, ≈ 2.1 h of run time, ≈ 65 min with --jobs 2 (each T = 6400 run on 512 cells alone
-≈ 27 min), and ≈ 40 s of the gridless probe; --quick: 128 cells,
+25 runs, ≈ 4.1 h of run time, ≈ 2.1 h with --jobs 2 (each T = 6400 run on 512 cells
+alone ≈ 27 min, the T = 3200 run on 1024 cells ≈ 63 min), and ≈ 40 s of the gridless probe; --quick: 128 cells,
 T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
 docs/figures/adiabatic_eos_floor.png (--quick: output/study_eos_floor_quick.png).
 """
@@ -53,15 +56,17 @@ CASE = "cases/column_probe_theta_heating.yaml"
 Q_INT = 2.3  # Q0·∫s dt: the probe's θ 0.5 → 2.8 for every ramp
 AFTER = 50.0
 RECORD = 0.05
-DT = {128: 0.005, 256: 0.0025, 512: 0.00125}  # the acoustic limit on each grid
+DT = {128: 0.005, 256: 0.0025, 512: 0.00125, 1024: 0.000625}  # the acoustic limit on each grid
 PROFILE = "sin2"
-FITTED = ("J_max_dev", "I_max_dev", "J_osc_max", "J_orbit_max_dev", "J_centred_max_dev")
+FITTED = ("J_max_dev", "I_max_dev", "J_osc_max", "J_orbit_max_dev", "J_centred_max_dev",
+          "J_centred_local_max_dev")
 SETS = {"full": dict(floor_T=800.0, floor=((128, 0.02), (128, 0.06), (256, 0.005), (256, 0.01),
                                            (256, 0.02), (256, 0.03), (256, 0.06), (512, 0.01),
-                                           (512, 0.02), (512, 0.06)),
+                                           (512, 0.02), (512, 0.06), (1024, 0.01)),
                      slope=((256, 0.02, (400.0, 800.0, 1600.0, 3200.0)),
                             (512, 0.02, (400.0, 800.0, 1600.0, 3200.0, 6400.0)),
-                            (512, 0.01, (400.0, 800.0, 1600.0, 3200.0, 6400.0))),
+                            (512, 0.01, (400.0, 800.0, 1600.0, 3200.0, 6400.0)),
+                            (1024, 0.01, (400.0, 800.0, 1600.0, 3200.0))),
                      windows=((400.0, 3200.0), (800.0, 3200.0), (800.0, 6400.0), (1600.0, 6400.0),
                               (400.0, 6400.0)),
                      gridless=((0.005, (1600.0, 3200.0, 6400.0, 12800.0, 25600.0)),
@@ -182,7 +187,7 @@ def report(result, cfg):
         print(f"  a {r['dz']:5.3f} T {r['T']:6.0f}  E_os/ω {r['J_max_dev']:9.3e}  I {r['I_max_dev']:9.3e}"
               f"  (E_os/ω)/I {r['J_over_I_max_dev']:9.3e}  centred {r['J_centred_max_dev']:9.3e}")
     print("\nthe orbit's lag (studies/eos.py lag_components: E_os's part at ω in phase with"
-          "\nZ − Z_eq, largest over t = T/8 … 7T/8; predicted −2Z̈_eq a/(ω²A²); about Z_c what"
+          "\nZ − Z_eq, largest over t = T/8 … 7T/8; predicted −Z̈_eq a/(ω_orbit J₀); about Z_c what"
           " E_c leaves):")
     for label, sel in (("grid", result["rows"]), ("no grid", result["continuum"])):
         for r in sel:
@@ -232,9 +237,18 @@ def figure(result, cfg, path):
     ax[0].set_ylabel("max |(E_os/ω)/I ÷ start − 1|  (o: ω at Z_eq, x: ω_orbit)")
     ax[0].set_title(f"the floor of E_os/ω (T = {cfg['floor_T']:g}; dotted: no grid)")
     ax[0].legend(fontsize=7)
-    top = max(c for c, _, _ in cfg["slope"])
+    longest = max(len(Ts) for _, _, Ts in cfg["slope"])
+    top, a_top, _ = [s for s in cfg["slope"] if len(s[2]) == longest][-1]
     for cells, a, Ts in cfg["slope"]:
-        if cells != top:  # the finest grid only (all series are in the JSON and the report)
+        if cells > top and a == a_top:  # a finer grid over fewer T: E_c with ω at Z_eq
+            sel = [r for r in result["rows"] if r["cells"] == cells and r["dz"] == a
+                   and r["T"] in Ts]
+            ax[1].loglog([r["T"] for r in sel], [r["J_centred_local_max_dev"] for r in sel],
+                         "s-", color="C3", lw=1.2,
+                         label=f"E_c/ω (ω at Z_eq, about the centre), {cells} cells, a = {a:g}")
+            ax[1].loglog([r["T"] for r in sel], [r["J_max_dev"] for r in sel], "o:",
+                         color="C3", lw=0.8, label=f"E_os/ω, {cells} cells, a = {a:g}")
+        if (cells, a) != (top, a_top):  # the longest series (all are in the JSON and report)
             continue
         sel = [r for r in result["rows"] if r["cells"] == cells and r["dz"] == a
                and r["T"] in Ts]
@@ -249,7 +263,7 @@ def figure(result, cfg, path):
                          lw=1.6, label=f"E_c/ω_orbit (about the orbit's centre), a = {a:g}")
             ax[1].axhline(fT["J_orbit_over_I_max_dev"], color=ln.get_color(), lw=0.6, ls="-.",
                           label=f"its floor, (E_os/ω_orbit)/I at T = {fT['T']:g}")
-    cells, a, Ts = cfg["slope"][-1]
+    cells, a, Ts = [s for s in cfg["slope"] if (s[0], s[1]) == (top, a_top)][0]
     T = np.array(Ts)
     ref = [r for r in result["rows"] if (r["cells"], r["dz"], r["T"]) == (cells, a, Ts[1])]
     name = "J_centred_max_dev" if np.isfinite(ref[0]["J_centred_max_dev"]) else "J_max_dev"
@@ -259,7 +273,7 @@ def figure(result, cfg, path):
     ax[1].loglog(T, ref[0][name] * Ts[1] / T, "k:", label="∝ 1/T")
     ax[1].set_xlabel("ramp length T")
     ax[1].set_ylabel("max deviation from the start during the ramp")
-    ax[1].set_title(f"max deviation during the ramp (sin², {top} cells)")
+    ax[1].set_title("max deviation during the ramp (sin²)")
     ax[1].legend(fontsize=6)
     save_figure(fig, path)
 

@@ -235,12 +235,13 @@ def test_orbit_lag_is_the_predicted_cross_term_and_the_centre_removes_it(theta_f
                                                                           theta_split):
     """The orbit lags behind the accelerating equilibrium (studies/eos.py lag_components): E_os
     about Z_eq carries −Z̈_eq(Z − Z_eq), an oscillation at ω in phase with Z − Z_eq of relative
-    size −2Z̈_eq a/(ω²A²).  On 64 cells at T = 50, a = 0.06, the fitted part is that to
-    0.1–1.6 % wherever it is ≥ 0.3 of its largest (2.84e-2); about the lag-corrected centre
+    size −Z̈_eq a/(ω_orbit J₀).  On 64 cells at T = 50, a = 0.06, the fitted part is that to
+    0.1–2.4 % wherever it is ≥ 0.3 of its largest (2.82e-2); about the lag-corrected centre
     Z_c what is left is ≤ 6.9 % of it (the next order at this fast a ramp), the gridless
     probe's to 1.2e-4.  A force that feels θ late holds the orbit Ż_eq τ lower: heating.
-    splitting strang (τ = Δt/2) and lagged (τ = Δt) add −2Ż_eq τ a/A² about Z_c, measured at
-    0.93–1.07 × that, lagged twice strang to 0.4 %; the case's midpoint heating adds none."""
+    splitting strang (τ = Δt/2) and lagged (τ = Δt) add −ω²Ż_eq τ a/(ω_orbit J₀) about Z_c,
+    measured at 0.95–1.08 × that, lagged twice strang to 0.4 %; the case's midpoint heating
+    adds none."""
     from hpm_petsc.studies.eos import continuum_probe, lag_components
     T, a, dt = 50.0, 0.06, 0.01
     mid = lag_components(theta_fine[64][1], T, a)

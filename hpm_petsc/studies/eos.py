@@ -140,19 +140,19 @@ def lag_components(series, T, a, probe=0, half_window=4.0, fractions=PHASE_FRACT
     with δZ = Z − Z_eq, from a least-squares fit over ± half_window on 1, δZ/a, ξ̇/(aω),
     (δZ/a)² and ξ̇δZ/(a²ω), with ξ̇ = w − Ż_eq the velocity in the frame of the equilibrium
     (Ż_eq the derivative of the recorded Z_eq).  The lab-frame w would not do: it carries
-    Ż_eq, which puts Ż_eq/(aω) × the 2ω part into the in-phase column.  About Z_eq the
-    cross term ω²δZ(Z_eq − Z_c) = −Z̈_eq δZ gives the in-phase part −2Z̈_eq a/(ω²A²) ×
-    (E_os/ω_orbit)/its start, A the orbit's amplitude (A² = 2E_c/ω², the window's mean;
-    `predicted`, Z̈_eq as in _orbit_measures); about the centre Z_c it should be gone.  A
-    force that feels θ a time τ late (heating.splitting strang: τ = Δt/2; lagged: Δt) holds
-    the orbit about Z_eq(t − τ), Ż_eq τ below Z_eq, and leaves τ × `per_lag` = −2Ż_eq τ a/A²
-    × the same ratio about Z_c.
+    Ż_eq, which puts −Ż_eq/(aω) × the 2ω part into the in-phase column.  About Z_eq the
+    cross term ω²δZ(Z_eq − Z_c) = −Z̈_eq δZ gives the in-phase part −Z̈_eq a/(ω_orbit J₀),
+    J₀ = E_os/ω_orbit at the start (`predicted`, Z̈_eq as in _orbit_measures; ≈ −2Z̈_eq a/(ω²A²)
+    × (E_os/ω_orbit)/J₀ with A the orbit's amplitude); about the centre Z_c it should be gone.
+    A force that feels θ a time τ late (heating.splitting strang: τ = Δt/2; lagged: Δt) holds
+    the orbit about Z_eq(t − τ), Ż_eq τ below Z_eq, and leaves τ × `per_lag` = −ω²Ż_eq τ
+    a/(ω_orbit J₀) (≈ −2Ż_eq τ a/A² × the same ratio) about Z_c.
     Returns time, about_eq, about_centre, predicted and per_lag, one value per window (NaN
-    without probes/omega_orbit or probes/w, or where a window holds < 10 records)."""
+    without probes/omega_orbit or probes/w, for a ≤ 0, or where a window holds < 10 records)."""
     t = np.asarray(series["probes/time"])
     centres = np.array([f * T for f in fractions])
     nan = np.full(len(centres), np.nan)
-    if "probes/omega_orbit" not in series or "probes/w" not in series:
+    if "probes/omega_orbit" not in series or "probes/w" not in series or not a > 0.0:
         return dict(time=centres, about_eq=nan, about_centre=nan, predicted=nan, per_lag=nan)
     e = np.asarray(series["probes/E_os"])[:, probe]
     om = np.asarray(series["probes/omega"])[:, probe]
@@ -176,11 +176,9 @@ def lag_components(series, T, a, probe=0, half_window=4.0, fractions=PHASE_FRACT
             c.append(np.linalg.lstsq(A, k[sel], rcond=None)[0][1])
         out[name] = np.array(c)
     at = np.array([np.argmin(np.abs(t - tc)) for tc in centres])
-    amp2 = np.array([2.0 * ec[np.abs(t - tc) < half_window].mean() for tc in centres]) \
-        / om[at] ** 2  # the orbit's amplitude², grown from a² as the ramp goes on
-    scale = 2.0 * a / amp2 * (e[at] / oo[at]) / (e[0] / oo[0])
-    out["predicted"] = -scale * zdd[at] / om[at] ** 2
-    out["per_lag"] = -scale * np.gradient(zeq, t)[at]
+    scale = a / (oo[at] * e[0] / oo[0])  # δ(E/ω_orbit)/its start per unit δE/δZ, × a
+    out["predicted"] = -scale * zdd[at]
+    out["per_lag"] = -scale * om[at] ** 2 * np.gradient(zeq, t)[at]
     return out
 
 
