@@ -32,8 +32,8 @@ cells.
 
     python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
 25 runs, ≈ 4.1 h of run time, ≈ 2.1 h with --jobs 2 (each T = 6400 run on 512 cells
-alone ≈ 27 min, the T = 3200 run on 1024 cells ≈ 63 min), and ≈ 40 s of the gridless probe; --quick: 128 cells,
-T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
+alone ≈ 27 min, the T = 3200 run on 1024 cells ≈ 63 min), and ≈ 40 s of the gridless probe;
+--quick: 128 cells, T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
 docs/figures/adiabatic_eos_floor.png (--quick: output/study_eos_floor_quick.png).
 """
 import concurrent.futures
@@ -103,6 +103,12 @@ def specs_of(cfg):
     return sorted(specs.values(), key=lambda s: -s["T"] / s["dt"])  # the longest first
 
 
+def series_rows(rows, cells, a, Ts):
+    """The rows of one slope series (cells None for the continuum's rows), in the rows' order
+    (main sorts both lists by T within each series)."""
+    return [r for r in rows if r.get("cells") == cells and r["dz"] == a and r["T"] in Ts]
+
+
 def gridless_series(cfg):
     """(a, Ts) of the continuum probe's slope series: each grid series' and the gridless ones,
     the longest T range of each a."""
@@ -133,7 +139,7 @@ def main(argv=None):
     rows.sort(key=lambda r: (r["cells"], r["dz"], r["T"]))
     fits = {}
     for cells, a, Ts in cfg["slope"]:
-        sel = [r for r in rows if r["cells"] == cells and r["dz"] == a and r["T"] in Ts]
+        sel = series_rows(rows, cells, a, Ts)
         for lo, hi in cfg["windows"]:
             win = [r for r in sel if lo <= r["T"] <= hi]
             if len(win) < 2 or win[-1]["T"] != hi:
@@ -148,7 +154,7 @@ def main(argv=None):
         continuum.append(dict(dz=a, T=T, **probe_response(
             continuum_probe(T, a, q_int=Q_INT, after=AFTER, record=RECORD), T)))
     for a, Ts in gridless_series(cfg):
-        win = [r for r in continuum if r["dz"] == a and r["T"] in Ts]
+        win = series_rows(continuum, None, a, Ts)
         fits[f"continuum_a{a:g}_T{Ts[0]:g}-{Ts[-1]:g}"] = {name: loglog_slope([r["T"] for r in win],
                                                        [r[name] for r in win])
                                      for name in FITTED}
@@ -197,11 +203,10 @@ def report(result, cfg):
                   f"(worst ratio − 1 {r['lag_eq_vs_predicted']:+.1e})  about Z_c "
                   f"{r['lag_about_centre_max']:9.3e}")
     print("local slopes (one doubling of T to the next):")
-    series = [(f"c{cells}_a{a:g}", [r for r in result["rows"] if r["cells"] == cells
-                                   and r["dz"] == a and r["T"] in Ts])
+    series = [(f"c{cells}_a{a:g}", series_rows(result["rows"], cells, a, Ts))
               for cells, a, Ts in cfg["slope"]]
     series += [(f"continuum_a{a:g}_T{Ts[0]:g}-{Ts[-1]:g}",
-                [r for r in result["continuum"] if r["dz"] == a and r["T"] in Ts])
+                series_rows(result["continuum"], None, a, Ts))
                for a, Ts in gridless_series(cfg)]
     for label, sel in series:
         for name in FITTED:
@@ -241,8 +246,7 @@ def figure(result, cfg, path):
     top, a_top, _ = [s for s in cfg["slope"] if len(s[2]) == longest][-1]
     for cells, a, Ts in cfg["slope"]:
         if cells > top and a == a_top:  # a finer grid over fewer T: E_c with ω at Z_eq
-            sel = [r for r in result["rows"] if r["cells"] == cells and r["dz"] == a
-                   and r["T"] in Ts]
+            sel = series_rows(result["rows"], cells, a, Ts)
             ax[1].loglog([r["T"] for r in sel], [r["J_centred_local_max_dev"] for r in sel],
                          "s-", color="C3", lw=1.2,
                          label=f"E_c/ω (ω at Z_eq, about the centre), {cells} cells, a = {a:g}")
@@ -250,8 +254,7 @@ def figure(result, cfg, path):
                          color="C3", lw=0.8, label=f"E_os/ω, {cells} cells, a = {a:g}")
         if (cells, a) != (top, a_top):  # the longest series (all are in the JSON and report)
             continue
-        sel = [r for r in result["rows"] if r["cells"] == cells and r["dz"] == a
-               and r["T"] in Ts]
+        sel = series_rows(result["rows"], cells, a, Ts)
         T = [r["T"] for r in sel]
         ln, = ax[1].loglog(T, [r["J_max_dev"] for r in sel], "o-",
                            label=f"E_os/ω (ω at Z_eq, about Z_eq), {cells} cells, a = {a:g}")

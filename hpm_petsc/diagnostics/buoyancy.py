@@ -137,23 +137,14 @@ class Probes(Diagnostic):
             Q[:, -1] = np.clip(Q[:, -1] - np.nan_to_num(step), lo, hi)
         zm, zp = Q[:n, -1], Q[n:, -1]
         c, h = 0.5 * (zp + zm), 0.5 * (zp - zm)
-        k = np.arange(1, NODES + 1)
-        ang = np.concatenate([k * np.pi / (NODES + 1), (k - 0.5) * np.pi / NODES])
-        R = np.repeat(P, 2 * NODES, axis=0)
+        ang = orbit_angles()
+        m = len(ang)
+        R = np.repeat(P, m, axis=0)
         R[:, -1] = np.clip((c[:, None] + h[:, None] * np.cos(ang)[None, :]).ravel(), lo, hi)
-        vr = (np.repeat(th, 2 * NODES) * (self._at(run, ("value",), pi, R)[0]
-                                          - np.repeat(veq, 2 * NODES))
-              + g * (R[:, -1] - np.repeat(zeq, 2 * NODES))).reshape(n, 2 * NODES)
-        kin = 2.0 * (E[:, None] - vr)
-        sin = np.sin(ang)[None, :]
-        integrand = np.sqrt(np.maximum(kin[:, :NODES], 0.0)) * sin[:, :NODES]
-        action = np.where(ok, h / (NODES + 1) * integrand.sum(axis=1), 0.0)
-        good = ok & np.all(kin[:, NODES:] > 0, axis=1)
-        half = np.pi / NODES * h * (sin[:, NODES:] / np.sqrt(np.where(good[:, None],
-                                                                       kin[:, NODES:], 1.0))
-                                    ).sum(axis=1)
-        orbit = np.where(good & (half > 0), np.pi / np.where(half > 0, half, 1.0), np.nan)
-        return action, orbit
+        vr = (np.repeat(th, m) * (self._at(run, ("value",), pi, R)[0] - np.repeat(veq, m))
+              + g * (R[:, -1] - np.repeat(zeq, m))).reshape(n, m)
+        action, orbit = orbit_integrals(h, 2.0 * (E[:, None] - vr))
+        return np.where(ok, action, 0.0), np.where(ok, orbit, np.nan)
 
     def summary(self, run, probe_series):
         """Measured frequency of each probe next to the frozen-field prediction."""
@@ -172,6 +163,27 @@ class Probes(Diagnostic):
                             else float("nan"),
                             omega_analytic=float(np.sqrt(3.0 * run.case.physics.g / z0))))
         return out
+
+
+def orbit_angles(nodes=NODES):
+    """The φ of Z = c + h cos φ at which 2(E − V) is taken for orbit_integrals: the action's
+    Gauss–Chebyshev (2nd kind) nodes kπ/(nodes + 1), then the half period's midpoint nodes
+    (k − ½)π/nodes, k = 1 … nodes."""
+    k = np.arange(1, nodes + 1)
+    return np.concatenate([k * np.pi / (nodes + 1), (k - 0.5) * np.pi / nodes])
+
+
+def orbit_integrals(h, kin, nodes=NODES):
+    """(I, ω_orbit) per orbit (rows) from kin = 2(E − V) at orbit_angles(nodes), h the half
+    width of [Z−, Z+]: I = (1/π)∫√(2(E − V)) dZ and ω_orbit = π/∫dZ/√(2(E − V)).  ω_orbit is
+    NaN where 2(E − V) ≤ 0 at a period node (a failed turning point).  Shared by the grid's
+    probes (Probes._action) and the gridless one (studies/eos.py continuum_probe)."""
+    sin = np.sin(orbit_angles(nodes))
+    action = h / (nodes + 1) * (np.sqrt(np.maximum(kin[:, :nodes], 0.0)) * sin[:nodes]).sum(axis=1)
+    good = np.all(kin[:, nodes:] > 0, axis=1)
+    half = np.pi / nodes * h * (sin[nodes:] / np.sqrt(np.where(good[:, None], kin[:, nodes:],
+                                                              1.0))).sum(axis=1)
+    return action, np.where(good & (half > 0), np.pi / np.where(half > 0, half, 1.0), np.nan)
 
 
 def measured_frequency(t, x):

@@ -51,6 +51,8 @@ of T); J_pi_max_dev holds all three.
 """
 import numpy as np
 
+from ..diagnostics.buoyancy import orbit_angles, orbit_integrals
+
 
 def probe_response(series, T, probe=0):
     """Changes of E_os, ω, E_os/ω and J_π over a heating on [0, T] for one probe; the values
@@ -95,6 +97,14 @@ def probe_response(series, T, probe=0):
         z_eq_initial=float(z[0]), z_eq_final=float(z[after].mean()))
 
 
+def _centred_energy(t, e, om, zeq, dz):
+    """Z̈_eq (a local quadratic over ± one period of the recorded Z_eq) and the energy about the
+    orbit's lag-corrected centre, E_c = E_os + Z̈_eq (Z − Z_eq) + Z̈_eq²/(2ω²) (module
+    docstring)."""
+    zdd = smooth_second_derivative(t, zeq, 2.0 * np.pi / np.nanmedian(om))
+    return zdd, e + zdd * dz + zdd ** 2 / (2.0 * om ** 2)
+
+
 def _orbit_measures(series, t, e, om, zeq, ramp, J, I, probe):
     """Max deviations during the ramp of E_os/ω_orbit, of (E_os/ω_orbit)/I and of E_c/ω_orbit
     (E_c the energy about the orbit's lag-corrected centre; module docstring).  NaN for runs
@@ -106,9 +116,7 @@ def _orbit_measures(series, t, e, om, zeq, ramp, J, I, probe):
         return dict(dict.fromkeys(names, float("nan")), omega_orbit_failed=-1)
     oo = np.asarray(series["probes/omega_orbit"])[:, probe]
     failed = int(np.count_nonzero(~np.isfinite(oo)))  # turning points or quadrature failed
-    dz = np.asarray(series["probes/dz"])[:, probe]
-    zdd = smooth_second_derivative(t, zeq, 2.0 * np.pi / np.nanmedian(om))
-    ec = e + zdd * dz + zdd ** 2 / (2.0 * om ** 2)
+    _, ec = _centred_energy(t, e, om, zeq, np.asarray(series["probes/dz"])[:, probe])
     K, Kc, Jc = e / oo, ec / oo, ec / om
 
     def dev(x):
@@ -122,13 +130,14 @@ def _lag_measures(series, T, probe):
     the largest |measured/predicted − 1| about Z_eq where |predicted| ≥ 0.3 × its largest."""
     a = abs(float(np.asarray(series["probes/dz"])[0, probe]))
     c = lag_components(series, T, a, probe)
-    big = np.abs(c["predicted"]) >= 0.3 * np.nanmax(np.abs(c["predicted"])) \
-        if np.all(np.isfinite(c["predicted"])) else np.zeros(len(c["time"]), bool)
-    return dict(lag_predicted_max=float(np.max(np.abs(c["predicted"]))),
+    p = np.abs(c["predicted"])
+    big = p >= 0.3 * p.max()  # all False when p holds a NaN
+    worst = np.max(np.abs(c["about_eq"][big] / c["predicted"][big] - 1.0)) if big.any() \
+        else np.nan
+    return dict(lag_predicted_max=float(p.max()),
                 lag_about_eq_max=float(np.max(np.abs(c["about_eq"]))),
                 lag_about_centre_max=float(np.max(np.abs(c["about_centre"]))),
-                lag_eq_vs_predicted=float(np.max(np.abs(c["about_eq"][big] / c["predicted"][big]
-                                                        - 1.0))) if big.any() else float("nan"))
+                lag_eq_vs_predicted=float(worst))
 
 
 PHASE_FRACTIONS = (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875)
@@ -159,9 +168,9 @@ def lag_components(series, T, a, probe=0, half_window=4.0, fractions=PHASE_FRACT
     oo = np.asarray(series["probes/omega_orbit"])[:, probe]
     dz = np.asarray(series["probes/dz"])[:, probe]
     zeq = np.asarray(series["probes/z"])[:, probe] - dz
-    zdd = smooth_second_derivative(t, zeq, 2.0 * np.pi / np.nanmedian(om))
-    xi = np.asarray(series["probes/w"])[:, probe] - np.gradient(zeq, t)
-    ec = e + zdd * dz + zdd ** 2 / (2.0 * om ** 2)
+    zdd, ec = _centred_energy(t, e, om, zeq, dz)
+    zdot = np.gradient(zeq, t)
+    xi = np.asarray(series["probes/w"])[:, probe] - zdot
     out = dict(time=centres)
     for name, q in (("about_eq", e / oo), ("about_centre", ec / oo)):
         k = q / q[0] - 1.0
@@ -178,7 +187,7 @@ def lag_components(series, T, a, probe=0, half_window=4.0, fractions=PHASE_FRACT
     at = np.array([np.argmin(np.abs(t - tc)) for tc in centres])
     scale = a / (oo[at] * e[0] / oo[0])  # δ(E/ω_orbit)/its start per unit δE/δZ, × a
     out["predicted"] = -scale * zdd[at]
-    out["per_lag"] = -scale * om[at] ** 2 * np.gradient(zeq, t)[at]
+    out["per_lag"] = -scale * om[at] ** 2 * zdot[at]
     return out
 
 
@@ -269,8 +278,8 @@ def continuum_probe(T, a, q_int=2.3, pi_offset=10.0, z0=1.0, g=1.0, after=50.0, 
     (Q0 = 2q_int/T), started at rest at Z_eq + a; classical RK4 at step h.  Returns the series
     probe_response and lag_components read (probes/time, E_os, omega, omega_orbit, action, pi_eq,
     z, dz, w) with
-    Z_eq = (2θ/g)^(1/3), ω² = 3g/Z_eq, and the action and ω_orbit by the quadratures of
-    diagnostics/buoyancy.py on the exact potential: the continuum limit of the study's runs."""
+    Z_eq = (2θ/g)^(1/3), ω² = 3g/Z_eq, and the action and ω_orbit by diagnostics/buoyancy.py's
+    orbit_integrals on the exact potential: the continuum limit of the study's runs."""
     import math
     q0 = 2.0 * q_int / T
     th0 = z0 ** 3 * g / 2.0
@@ -314,14 +323,10 @@ def continuum_probe(T, a, q_int=2.3, pi_offset=10.0, z0=1.0, g=1.0, after=50.0, 
         dv = -2.0 * th[:, None] / ends ** 3 + g
         ends -= (V(ends) - E[:, None]) / dv
     c, hw = ends.mean(axis=1), 0.5 * (ends[:, 1] - ends[:, 0])
-    k = np.arange(1, nodes + 1)
-    a2, a1 = k * np.pi / (nodes + 1), (k - 0.5) * np.pi / nodes
-    kin2 = 2.0 * (E[:, None] - V(c[:, None] + hw[:, None] * np.cos(a2)))
-    kin1 = 2.0 * (E[:, None] - V(c[:, None] + hw[:, None] * np.cos(a1)))
-    action = hw / (nodes + 1) * (np.sqrt(np.maximum(kin2, 0.0)) * np.sin(a2)).sum(axis=1)
-    half = np.pi / nodes * hw * (np.sin(a1) / np.sqrt(kin1)).sum(axis=1)
+    kin = 2.0 * (E[:, None] - V(c[:, None] + hw[:, None] * np.cos(orbit_angles(nodes))))
+    action, omega_orbit = orbit_integrals(hw, kin, nodes)
     col = lambda x: np.asarray(x)[:, None]  # noqa: E731  (one probe)
     return {"probes/time": t, "probes/E_os": col(E), "probes/omega": col(np.sqrt(om2)),
-            "probes/omega_orbit": col(np.pi / half), "probes/action": col(action),
+            "probes/omega_orbit": col(omega_orbit), "probes/action": col(action),
             "probes/pi_eq": col(pi_offset + 1.0 / zeq ** 2), "probes/z": col(Z),
             "probes/dz": col(Z - zeq), "probes/w": col(W)}
