@@ -1,11 +1,12 @@
 """Benchmark of the particle–mesh kernel sets (a benchmark, not a test).
 
 deposit + accelerations (gather fused with θ) per call, best of --reps after a warm-up, for
+  1D: the column, 2048 cells on [0, 2π], walls, 8192 particles (4 per cell)
   2D: the paper's slice, 128×128 cells on [0, 2π]², periodic x, walls z, 239 104 particles
   3D: 32×32×32 cells on [0, 2π]³, periodic x and y, walls z, 262 144 particles
 particles uniformly random (unsorted) with z ∈ (0.5, 2π − Δz), each with the fast set
-(`kernel_set(d, 3)`: cubic2d / cubic3d) and the generic one.  Serial ghosted local arrays as
-a one-rank DMDA gives them (stencil width 2).  Run single-threaded:
+(`kernel_set(d, 3)`: cubic1d / cubic2d / cubic3d) and the generic one.  Serial ghosted local
+arrays as a one-rank DMDA gives them (stencil width 2).  Run single-threaded:
 
     OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python scripts/bench_kernels.py [--reps 7]
 Prints a table and writes output/bench_kernels.json.
@@ -26,6 +27,7 @@ from hpm_petsc.kernels import GENERIC, kernel_set  # noqa: E402
 
 WIDTH = 2
 CASES = {
+    "1d": dict(cells=(2048,), periodic=(0,), particles=8192),
     "2d": dict(cells=(128, 128), periodic=(1, 0), particles=239_104),
     "3d": dict(cells=(32, 32, 32), periodic=(1, 1, 0), particles=262_144),
 }
@@ -105,7 +107,8 @@ def main():
             print(f"{name:<5}{label:<9}{r['particles']:>10}{t['deposit_ms']:>12.2f}"
                   f"{t['accelerations_ms']:>10.2f}{t['total_ms']:>10.2f}"
                   f"{1e6 * t['total_ms'] / r['particles']:>13.1f}")
-    print(f"speedup fast/generic: 2d {c['2d']['speedup']:.2f}x, 3d {c['3d']['speedup']:.2f}x")
+    print(f"speedup fast/generic: 1d {c['1d']['speedup']:.2f}x, 2d {c['2d']['speedup']:.2f}x, "
+          f"3d {c['3d']['speedup']:.2f}x")
     print(f"3d/2d total: fast {result['ratio_3d_2d_fast']:.2f} (target <= 4), "
           f"generic {result['ratio_3d_2d_generic']:.2f}")
     out = ROOT / "output" / "bench_kernels.json"

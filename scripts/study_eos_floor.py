@@ -25,10 +25,18 @@ amplitudes:
     continuum  the same ramps for the probe without the grid (studies/eos.py continuum_probe,
             RK4 in the column's π⁰ = 10 + 1/Z²): what the measures give with no spline; and,
             gridless only, a = 0.005 and 0.0025 at T = 1600 … 25600: where E_os/ω as first
-            measured (ω at Z_eq, about Z_eq) would fall as 1/T with no grid at all.
+            measured (ω at Z_eq, about Z_eq) would fall as 1/T with no grid at all;
+    smoothed  the column smoothed (smoothing.alpha = 0.01, solver fft), which removes its
+            round-off noise (docs/column.md; scripts/study_column_noise.py) and leaves the
+            resting field the probe sees unchanged (the balance correction): the floor on
+            1024 cells at a = 0.01 (T = 800), and E_os/ω as (3.17) writes it (ω at Z_eq,
+            about Z_eq) on 2048 cells at a = 0.009, T = 3200, 6400 and 12800 — the window
+            where the gridless probe's local slopes are both in 0.8–1.2 — with its fit and
+            local slopes over those three ramp lengths.
 
 Δt is the acoustic limit's: 0.005, 0.0025, 0.00125 and 0.000625 on 128, 256, 512 and 1024
-cells.
+cells; the smoothed runs take 0.000625 on 1024 cells (as the unsmoothed) and 0.00125 on 2048
+(the probe's: Störmer–Verlet's E_os error (ωΔt)²/4 is 1.2e-6 there).
 
     python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
 25 runs, ≈ 4.1 h of run time, ≈ 2.1 h with --jobs 2 (each T = 6400 run on 512 cells
@@ -57,6 +65,10 @@ Q_INT = 2.3  # Q0·∫s dt: the probe's θ 0.5 → 2.8 for every ramp
 AFTER = 50.0
 RECORD = 0.05
 DT = {128: 0.005, 256: 0.0025, 512: 0.00125, 1024: 0.000625}  # the acoustic limit on each grid
+# the smoothed column (smoothing.alpha = ALPHA): its round-off noise damped and its acoustic
+# limit raised, Δt is the probe's (Störmer–Verlet's E_os error (ωΔt)²/4 ≤ 1.2e-6 at 0.00125)
+ALPHA = 0.01
+SMOOTHED_DT = {1024: 0.000625, 2048: 0.00125}
 PROFILE = "sin2"
 FITTED = ("J_max_dev", "I_max_dev", "J_osc_max", "J_orbit_max_dev", "J_centred_max_dev",
           "J_centred_local_max_dev")
@@ -70,18 +82,26 @@ SETS = {"full": dict(floor_T=800.0, floor=((128, 0.02), (128, 0.06), (256, 0.005
                      windows=((400.0, 3200.0), (800.0, 3200.0), (800.0, 6400.0), (1600.0, 6400.0),
                               (400.0, 6400.0)),
                      gridless=((0.005, (1600.0, 3200.0, 6400.0, 12800.0, 25600.0)),
-                               (0.0025, (1600.0, 3200.0, 6400.0, 12800.0, 25600.0)))),
+                               (0.0025, (1600.0, 3200.0, 6400.0, 12800.0, 25600.0))),
+                     smoothed_floor=((1024, 0.01),),
+                     smoothed=((2048, 0.009, (3200.0, 6400.0, 12800.0)),),
+                     smoothed_windows=((3200.0, 12800.0),)),
         "quick": dict(floor_T=100.0, floor=((128, 0.06),), slope=((128, 0.06, (100.0, 200.0)),),
-                      windows=((100.0, 200.0),), gridless=())}
+                      windows=((100.0, 200.0),), gridless=(), smoothed_floor=((128, 0.06),),
+                      smoothed=(), smoothed_windows=())}
 
 
 def key(s):
-    return f"c{s['cells']}_dt{s['dt']:g}_a{s['dz']:g}_{PROFILE}_T{s['T']:g}"
+    k = f"c{s['cells']}_dt{s['dt']:g}_a{s['dz']:g}_{PROFILE}_T{s['T']:g}"
+    return k + (f"_alpha{s['alpha']:g}" if s.get("alpha") else "")
 
 
 def options(s):
-    return ramp_options(PROFILE, s["T"], s["dt"], Q_INT, AFTER, RECORD, 20) + [
+    opts = ramp_options(PROFILE, s["T"], s["dt"], Q_INT, AFTER, RECORD, 20) + [
         "-grid_cells", f"[{s['cells']}]", "-probes", f"[{{z: 1.0, dz: {s['dz']:g}}}]"]
+    if s.get("alpha"):
+        opts += ["-smoothing_alpha", f"{s['alpha']:g}", "-smoothing_solver", "fft"]
+    return opts
 
 
 def run_one(s, outroot, reuse):
@@ -100,20 +120,29 @@ def specs_of(cfg):
         for T in Ts:
             s = dict(cells=cells, dt=DT[cells], dz=a, T=T)
             specs[key(s)] = s
-    return sorted(specs.values(), key=lambda s: -s["T"] / s["dt"])  # the longest first
+    for cells, a in cfg["smoothed_floor"]:
+        s = dict(cells=cells, dt=SMOOTHED_DT.get(cells, DT.get(cells)), dz=a, T=cfg["floor_T"],
+                 alpha=ALPHA)
+        specs[key(s)] = s
+    for cells, a, Ts in cfg["smoothed"]:
+        for T in Ts:
+            s = dict(cells=cells, dt=SMOOTHED_DT[cells], dz=a, T=T, alpha=ALPHA)
+            specs[key(s)] = s
+    return sorted(specs.values(), key=lambda s: -s["T"] / s["dt"] * s["cells"])  # longest first
 
 
-def series_rows(rows, cells, a, Ts):
-    """The rows of one slope series (cells None for the continuum's rows), in the rows' order
-    (main sorts both lists by T within each series)."""
-    return [r for r in rows if r.get("cells") == cells and r["dz"] == a and r["T"] in Ts]
+def series_rows(rows, cells, a, Ts, alpha=0.0):
+    """The rows of one slope series (cells None for the continuum's rows; alpha: the smoothed
+    column's), in the rows' order (main sorts both lists by T within each series)."""
+    return [r for r in rows if r.get("cells") == cells and r["dz"] == a and r["T"] in Ts
+            and r.get("alpha", 0.0) == alpha]
 
 
 def gridless_series(cfg):
     """(a, Ts) of the continuum probe's slope series: each grid series' and the gridless ones,
     the longest T range of each a."""
     longest = {}
-    for a, Ts in [(a, Ts) for _, a, Ts in cfg["slope"]] + list(cfg["gridless"]):
+    for a, Ts in [(a, Ts) for _, a, Ts in cfg["slope"] + cfg["smoothed"]] + list(cfg["gridless"]):
         if len(Ts) > len(longest.get(a, ())):
             longest[a] = tuple(Ts)
     return sorted(longest.items())
@@ -136,20 +165,23 @@ def main(argv=None):
             print(f"  {key(s):32s} J max dev {r['J_max_dev']:.3e}  I max dev "
                   f"{r['I_max_dev']:.3e}  (E_os/ω)/I max dev {r['J_over_I_max_dev']:.3e} "
                   f"({r['seconds']:.0f} s{', reused' if r['reused'] else ''})", flush=True)
-    rows.sort(key=lambda r: (r["cells"], r["dz"], r["T"]))
+    rows.sort(key=lambda r: (r.get("alpha", 0.0), r["cells"], r["dz"], r["T"]))
     fits = {}
-    for cells, a, Ts in cfg["slope"]:
-        sel = series_rows(rows, cells, a, Ts)
-        for lo, hi in cfg["windows"]:
-            win = [r for r in sel if lo <= r["T"] <= hi]
-            if len(win) < 2 or win[-1]["T"] != hi:
-                continue
-            fits[f"c{cells}_a{a:g}_T{lo:g}-{hi:g}"] = {
-                name: loglog_slope([r["T"] for r in win], [r[name] for r in win])
-                for name in FITTED if all(np.isfinite(r[name]) for r in win)}
+    for series, windows, alpha, tag in ((cfg["slope"], cfg["windows"], 0.0, ""),
+                                        (cfg["smoothed"], cfg["smoothed_windows"], ALPHA,
+                                         f"_alpha{ALPHA:g}")):
+        for cells, a, Ts in series:
+            sel = series_rows(rows, cells, a, Ts, alpha)
+            for lo, hi in windows:
+                win = [r for r in sel if lo <= r["T"] <= hi]
+                if len(win) < 2 or win[-1]["T"] != hi:
+                    continue
+                fits[f"c{cells}_a{a:g}_T{lo:g}-{hi:g}{tag}"] = {
+                    name: loglog_slope([r["T"] for r in win], [r[name] for r in win])
+                    for name in FITTED if all(np.isfinite(r[name]) for r in win)}
     continuum = []
-    for a, T in sorted({(a, T) for _, a, Ts in cfg["slope"] for T in Ts}
-                       | {(a, cfg["floor_T"]) for _, a in cfg["floor"]}
+    for a, T in sorted({(a, T) for _, a, Ts in cfg["slope"] + cfg["smoothed"] for T in Ts}
+                       | {(a, cfg["floor_T"]) for _, a in cfg["floor"] + cfg["smoothed_floor"]}
                        | {(a, T) for a, Ts in cfg["gridless"] for T in Ts}):
         continuum.append(dict(dz=a, T=T, **probe_response(
             continuum_probe(T, a, q_int=Q_INT, after=AFTER, record=RECORD), T)))
@@ -174,13 +206,14 @@ def main(argv=None):
 
 
 def report(result, cfg):
-    print(f"\n{'cells':>5s} {'dt':>7s} {'a':>5s} {'T':>6s} {'Δω/ω':>8s} {'ΔE_os/E':>8s} "
+    print(f"\n{'cells':>5s} {'α':>5s} {'dt':>7s} {'a':>5s} {'T':>6s} {'Δω/ω':>8s} {'ΔE_os/E':>8s} "
           f"{'J maxdev':>9s} {'J osc':>9s} {'I maxdev':>9s} {'ratio dev':>9s} {'ratio net':>9s} "
           f"{'I net':>9s} {'orb/I dev':>9s} {'orb dev':>9s} {'centred':>9s}")
     for r in result["rows"]:
-        print(f"{r['cells']:5d} {r['dt']:7.5f} {r['dz']:5.3f} {r['T']:6.0f} "
-              f"{r['omega_change']:+8.4f} {r['E_os_change']:+8.4f} {r['J_max_dev']:9.3e} "
-              f"{r['J_osc_max']:9.3e} {r['I_max_dev']:9.3e} {r['J_over_I_max_dev']:9.3e} "
+        print(f"{r['cells']:5d} {r.get('alpha', 0.0):5.3f} {r['dt']:7.5f} {r['dz']:5.3f} "
+              f"{r['T']:6.0f} {r['omega_change']:+8.4f} {r['E_os_change']:+8.4f} "
+              f"{r['J_max_dev']:9.3e} {r['J_osc_max']:9.3e} {r['I_max_dev']:9.3e} "
+              f"{r['J_over_I_max_dev']:9.3e} "
               f"{r['J_over_I_net']:+9.2e} {r['I_net']:+9.2e} {r['J_orbit_over_I_max_dev']:9.3e} "
               f"{r['J_orbit_max_dev']:9.3e} {r['J_centred_max_dev']:9.3e}")
     print(f"\nlimit (1/10 of |ΔE_os/E_os|): {result['limit']:.4f}")
@@ -197,7 +230,7 @@ def report(result, cfg):
           " E_c leaves):")
     for label, sel in (("grid", result["rows"]), ("no grid", result["continuum"])):
         for r in sel:
-            cells = f"c{r['cells']}" if "cells" in r else "  -"
+            cells = (f"c{r['cells']}" + ("s" if r.get("alpha") else "")) if "cells" in r else "  -"
             print(f"  {label:7s} {cells:>4s} a {r['dz']:6.4f} T {r['T']:6.0f}  predicted "
                   f"{r['lag_predicted_max']:9.3e}  about Z_eq {r['lag_about_eq_max']:9.3e} "
                   f"(worst ratio − 1 {r['lag_eq_vs_predicted']:+.1e})  about Z_c "
@@ -205,6 +238,9 @@ def report(result, cfg):
     print("local slopes (one doubling of T to the next):")
     series = [(f"c{cells}_a{a:g}", series_rows(result["rows"], cells, a, Ts))
               for cells, a, Ts in cfg["slope"]]
+    series += [(f"c{cells}_a{a:g}_alpha{ALPHA:g}",
+                series_rows(result["rows"], cells, a, Ts, ALPHA))
+               for cells, a, Ts in cfg["smoothed"]]
     series += [(f"continuum_a{a:g}_T{Ts[0]:g}-{Ts[-1]:g}",
                 series_rows(result["continuum"], None, a, Ts))
                for a, Ts in gridless_series(cfg)]
@@ -220,9 +256,17 @@ def figure(result, cfg, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
-    fl = [r for r in result["rows"] if r["T"] == cfg["floor_T"]
+    fig, ax = plt.subplots(1, 3 if cfg["smoothed"] else 2,
+                           figsize=(16, 4.4) if cfg["smoothed"] else (11, 4.2))
+    fl = [r for r in result["rows"] if r["T"] == cfg["floor_T"] and not r.get("alpha")
           and (r["cells"], r["dz"]) in set(map(tuple, cfg["floor"]))]
+    sm = sorted((r for r in result["rows"] if r["T"] == cfg["floor_T"] and r.get("alpha")),
+                key=lambda r: (r["dz"], r["cells"]))
+    for a in sorted({r["dz"] for r in sm}):
+        sel = [r for r in sm if r["dz"] == a]
+        ax[0].loglog([3.0 / r["cells"] for r in sel], [r["J_over_I_max_dev"] for r in sel],
+                     "D-", color="C9", ms=7,
+                     label=f"ω at Z_eq, smoothed (α = {ALPHA:g}), a = {a:g}")
     for a in sorted({r["dz"] for r in fl}):
         sel = sorted((r for r in fl if r["dz"] == a), key=lambda r: r["cells"])
         ln, = ax[0].loglog([3.0 / r["cells"] for r in sel], [r["J_over_I_max_dev"] for r in sel],
@@ -278,6 +322,24 @@ def figure(result, cfg, path):
     ax[1].set_ylabel("max deviation from the start during the ramp")
     ax[1].set_title("max deviation during the ramp (sin²)")
     ax[1].legend(fontsize=6)
+    for cells, a, Ts in cfg["smoothed"]:
+        sel = series_rows(result["rows"], cells, a, Ts, ALPHA)
+        T = np.array([r["T"] for r in sel])
+        ax[2].loglog(T, [r["J_max_dev"] for r in sel], "D-", color="C4", ms=6,
+                     label=f"E_os/ω (3.17): ω at Z_eq, about Z_eq; {cells} cells, α = {ALPHA:g}")
+        ax[2].loglog(T, [r["J_centred_local_max_dev"] for r in sel], "s--", color="C4", lw=0.8,
+                     label="E_c/ω (about the orbit's centre), same runs")
+        cont = sorted((r for r in result["continuum"] if r["dz"] == a and r["T"] >= T[0] / 2),
+                      key=lambda r: r["T"])
+        ax[2].loglog([r["T"] for r in cont], [r["J_max_dev"] for r in cont], "k-", lw=0.8,
+                     label=f"E_os/ω, continuum probe, a = {a:g}")
+        ax[2].axhline(cont[0]["J_over_I_max_dev"], color="k", lw=0.6, ls="-.",
+                      label="its amplitude offset, (E_os/ω)/I (no grid)")
+        ax[2].loglog(T, sel[1]["J_max_dev"] * T[1] / T, "k:", label="∝ 1/T")
+        ax[2].set_xlabel("ramp length T")
+        ax[2].set_ylabel("max |E_os/ω ÷ start − 1| during the ramp")
+        ax[2].set_title(f"E_os/ω as (3.17) writes it, smoothed column, a = {a:g}")
+        ax[2].legend(fontsize=6)
     save_figure(fig, path)
 
 

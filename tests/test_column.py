@@ -146,3 +146,24 @@ def test_migrations_conserve_particles_exactly(shared_tmp):
     sp, a, b = parallel_vs_serial(shared_tmp, "big", time_steps=300, perturbation_amplitude=0.05)
     agree(a, b)
     assert sp["migrated_particles"] > 0
+
+
+def test_smoothing_lowers_the_resting_columns_round_off_noise(shared_tmp):
+    """The resting column's noise is round-off: its θ_k balance each particle exactly at its
+    stored X_k (residual ~1e-12), until the drift moves one X_k by an ulp (4e-16 at z ≈ 2);
+    that displacement against the grid-scale acoustic stiffness (ω_max² ≈ 2.3e6 on 512 cells,
+    ∝ 1/Δz²) is an acceleration of ~1e-9, and the round-off of every later drift adds to it.
+    The smoothing (3.11) divides the grid-scale stiffness by (1 + α²k²)² and the noise with it
+    (measured on 512 cells at t = 0.5 … 1: median 1.3e-8 without, 4.7e-11 with α = 2Δz; 256
+    cells 2.5e-9 and 9e-12; 1024 cells 1.4e-7 at t ≈ 1, docs/adiabatic_balance.md §2)."""
+    res = {}
+    for label, kw in (("raw", {}), ("smoothed", dict(smoothing_alpha=2 * 3.0 / 512,
+                                                      smoothing_solver="fft"))):
+        case = load("hydrostatic_column.yaml", grid_cells="[512]", time_dt=0.00125,
+                    time_steps=800, output_every=80, output_progress="false", **kw)
+        assert run(case, shared_tmp)["status"] == "ok"
+        r = read_diagnostics(shared_tmp / "diagnostics.h5")["hydrostatic_residual_max"]
+        res[label] = (r[0], float(np.median(r[5:])))
+    assert res["raw"][0] <= 1e-11 and res["smoothed"][0] <= 1e-11  # balanced at t = 0
+    assert res["raw"][1] >= 1e-9                                    # the ulp × stiffness noise
+    assert res["raw"][1] >= 30.0 * res["smoothed"][1]

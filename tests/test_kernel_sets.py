@@ -11,8 +11,8 @@ import itertools
 import numpy as np
 import pytest
 
-from hpm_petsc.kernels import (GENERIC, KernelSet, cubic2d, cubic3d, generic_kernel_set,
-                               kernel_set, particle_mesh)
+from hpm_petsc.kernels import (GENERIC, KernelSet, cubic1d, cubic2d, cubic3d,
+                               generic_kernel_set, kernel_set, particle_mesh)
 
 LO = np.array([-0.3, 0.2, 1.0])
 LEN = np.array([2 * np.pi, 1.5, 0.7])
@@ -214,6 +214,11 @@ def run_all(ks, geo, X, q, F, theta):
 
 # -- selection -----------------------------------------------------------------------------
 def test_selection():
+    assert kernel_set(1, 3).deposit is cubic1d.deposit
+    assert kernel_set(1, 3).accelerations is cubic1d.accelerations
+    assert kernel_set(1, 3).accelerations_value is cubic1d.accelerations_value
+    assert kernel_set(1, 3).deposit_heated is cubic1d.deposit_heated
+    assert kernel_set(1, 3).interpolate is cubic1d.interpolate
     assert kernel_set(2, 3).deposit is cubic2d.deposit
     assert kernel_set(2, 3).accelerations is cubic2d.accelerations
     assert kernel_set(2, 3).interpolate is cubic2d.interpolate
@@ -225,7 +230,7 @@ def test_selection():
         assert isinstance(ks, KernelSet)
         assert ks.gradient is particle_mesh.gather_gradient
         assert ks.second_z is particle_mesh.second_z
-        if (d, order) not in ((2, 3), (3, 3)):
+        if (d, order) not in ((1, 3), (2, 3), (3, 3)):
             assert ks is GENERIC
         assert generic_kernel_set(d, order) is GENERIC
     for bad in ((0, 3), (4, 3), (2, 0), (2, 4)):
@@ -473,7 +478,7 @@ def test_periodic_upper_rounding():
             scale_close(got[key], ref[key], 1e-13)
 
 
-@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize("d", [1, 2, 3])
 def test_fast_kernels_refuse_a_grid_array_smaller_than_the_local_grid(d):
     """The unrolled kernels index without wraparound checks inside ranges proven against gm;
     an array shorter than the local grid is refused before any particle is touched."""

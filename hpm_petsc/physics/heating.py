@@ -71,16 +71,19 @@ class ConveyorBelt:
         s = self.profile(t)
         if s == 0.0 or self.Q0 == 0.0:
             return -1
-        if self.probes_only:
-            keep = mass > 0
-            kept = theta[keep]
+        if not self.probes_only:
+            return self._update(theta, X, pi_p, h * self.Q0 * s)
+        idx = np.flatnonzero(~(mass > 0))  # the massless particles alone, the same update
+        th = theta[idx]
+        k = self._update(th, X[idx], None if pi_p is None else pi_p[idx], h * self.Q0 * s)
+        theta[idx] = th
+        return int(idx[k]) if k >= 0 else -1
+
+    def _update(self, theta, X, pi_p, amp):
         if not self.by_exner:
             pi_p = np.ones(theta.shape[0])
-        k = _heat(theta, X, pi_p, h * self.Q0 * s, self.heat, self.cool,
-                  1.0 / (2.0 * self.sigma ** 2), self.length, self.periodic.astype(np.int64))
-        if self.probes_only:
-            theta[keep] = kept
-        return k
+        return _heat(theta, X, pi_p, amp, self.heat, self.cool, 1.0 / (2.0 * self.sigma ** 2),
+                     self.length, self.periodic.astype(np.int64))
 
 
     def exponents(self, X, V, vmap, h, mass=None, P=None):
@@ -92,19 +95,27 @@ class ConveyorBelt:
         n = X.shape[0]
         if self._G.shape[0] != 2 * n:
             self._G = np.zeros(2 * n)
-        exponents(X, V, vmap, 0.5 * h, self.heat, self.cool, 1.0 / (2.0 * self.sigma ** 2),
-                  self.length, self._iperiodic, self._G)  # vectorised in 2D
-        np.exp(self._G, out=self._G)  # numpy's vectorised exp (libm's is ~10× slower here)
-        if self.probes_only:
-            keep = mass > 0
-            self._G[:n][keep] = 0.0
-            self._G[n:][keep] = 0.0
-        if not self.by_exner:
-            if P is None:
-                raise ValueError("rate: theta needs P, the extrapolated π* (extrapolated)")
-            self._G[:n] *= P
-            self._G[n:] *= P
+        if not self.by_exner and P is None:
+            raise ValueError("rate: theta needs P, the extrapolated π* (extrapolated)")
+        if self.probes_only:  # the massless particles alone (the same values), zero elsewhere
+            idx = np.flatnonzero(~(mass > 0))
+            G = np.empty(2 * idx.shape[0])
+            self._fill(X[idx], V[idx], vmap, h, None if P is None else P[idx], G)
+            self._G[...] = 0.0
+            self._G[idx] = G[:idx.shape[0]]
+            self._G[n + idx] = G[idx.shape[0]:]
+            return self._G
+        self._fill(X, V, vmap, h, P, self._G)
         return self._G
+
+    def _fill(self, X, V, vmap, h, P, G):
+        n = X.shape[0]
+        exponents(X, V, vmap, 0.5 * h, self.heat, self.cool, 1.0 / (2.0 * self.sigma ** 2),
+                  self.length, self._iperiodic, G)  # vectorised in 2D
+        np.exp(G, out=G)  # numpy's vectorised exp (libm's is ~10× slower here)
+        if not self.by_exner:
+            G[:n] *= P
+            G[n:] *= P
 
     @staticmethod
     def extrapolated(pi_now, pi_prev):
