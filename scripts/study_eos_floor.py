@@ -39,8 +39,9 @@ cells; the smoothed runs take 0.000625 on 1024 cells (as the unsmoothed) and 0.0
 (the probe's: Störmer–Verlet's E_os error (ωΔt)²/4 is 1.2e-6 there).
 
     python scripts/study_eos_floor.py [--quick] [--reuse] [--jobs N]
-25 runs, ≈ 4.1 h of run time, ≈ 2.1 h with --jobs 2 (each T = 6400 run on 512 cells
-alone ≈ 27 min, the T = 3200 run on 1024 cells ≈ 63 min), and ≈ 40 s of the gridless probe;
+29 runs, ≈ 6.8 h of run time as recorded, ≈ 3.5 h with --jobs 2 (the smoothed T = 12800
+run on 2048 cells alone ≈ 95 min; the 25 unsmoothed runs were timed with the generic 1D
+kernels, before kernels/cubic1d.py), and ≈ 80 s of the gridless probe;
 --quick: 128 cells, T = 100 and 200 (≈ 1 min).  Writes output/study_eos_floor[_quick].json and
 docs/figures/adiabatic_eos_floor.png (--quick: output/study_eos_floor_quick.png).
 """

@@ -6,9 +6,10 @@ local array without wall folding takes the unrolled path, any other (next to a w
 suspect: NaN/inf never passes the range test) goes through the generic per-particle code,
 which folds and bounds-checks; unsigned indices on the fast path, FMA contraction only.
 
-The generic kernels cost ≈ 140 ns per particle and pass in d = 1 (the per-particle stencil
-call, the three nested loops over run-time bounds); these ≈ 10× less, which makes the column
-runs' time per step the Python step's and not the kernels' (scripts/study_eos_floor.py).
+The generic kernels cost 160 ns per particle for a deposit and a gather in d = 1 (the
+per-particle stencil call, the three nested loops over run-time bounds); these 10.9 ns
+(scripts/bench_kernels.py, 8192 particles on 2048 cells), which leaves the column runs' time
+per step to the Python step and not the kernels (docs/benchmarks.md).
 """
 import numba
 import numpy as np
