@@ -155,7 +155,7 @@ def test_smoothing_lowers_the_resting_columns_round_off_noise(shared_tmp):
     ∝ 1/Δz²) is an acceleration of ~1e-9, and the round-off of every later drift adds to it.
     The smoothing (3.11) divides the grid-scale stiffness by (1 + α²k²)² and the noise with it
     (measured on 512 cells at t = 0.5 … 1: median 1.3e-8 without, 4.7e-11 with α = 2Δz; 256
-    cells 2.5e-9 and 9e-12; 1024 cells 1.4e-7 at t ≈ 1, docs/adiabatic_balance.md §2)."""
+    cells 2.5e-9 and 9e-12; 1024 cells 1.4e-7 at t ≈ 1; docs/column.md, scripts/study_column_noise.py)."""
     res = {}
     for label, kw in (("raw", {}), ("smoothed", dict(smoothing_alpha=2 * 3.0 / 512,
                                                       smoothing_solver="fft"))):
