@@ -217,7 +217,7 @@ def test_selection():
     assert kernel_set(1, 3).deposit is cubic1d.deposit
     assert kernel_set(1, 3).accelerations is cubic1d.accelerations
     assert kernel_set(1, 3).accelerations_value is cubic1d.accelerations_value
-    assert kernel_set(1, 3).deposit_heated is cubic1d.deposit_heated
+    assert kernel_set(1, 3).deposit_heated is not GENERIC.deposit_heated  # composed on cubic1d
     assert kernel_set(1, 3).interpolate is cubic1d.interpolate
     assert kernel_set(2, 3).deposit is cubic2d.deposit
     assert kernel_set(2, 3).accelerations is cubic2d.accelerations

@@ -22,8 +22,8 @@ for it).  `runs`, where not None, makes the buffers a force evaluation passes as
 its deposit_heated and then to its accelerations_value at the same positions: the particles'
 runs by cell are found once (cubic2d.cell_runs in the 2D deposit) and serve both; the 3D
 deposit ignores them and the 3D gather finds its own (cubic3d.cell_runs3).  Cubic splines in
-1D, 2D and 3D get the unrolled fast paths (cubic1d, cubic2d, cubic3d); the 1D and 2D cubic sets
-have a fused deposit_heated, the others compose it (midpoint_heat).
+1D, 2D and 3D get the unrolled fast paths (cubic1d, cubic2d, cubic3d); the 2D cubic set has a
+fused deposit_heated, the others compose it (midpoint_heat).
 """
 from collections import namedtuple
 
@@ -41,7 +41,7 @@ GENERIC = KernelSet(particle_mesh.deposit, particle_mesh.accelerations,
 _FAST = {
     (1, 3): KernelSet(cubic1d.deposit, cubic1d.accelerations, cubic1d.interpolate,
                       particle_mesh.gather_gradient, particle_mesh.second_z,
-                      cubic1d.accelerations_value, cubic1d.deposit_heated),
+                      cubic1d.accelerations_value, composed_deposit_heated(cubic1d.deposit)),
     (2, 3): KernelSet(cubic2d.deposit, cubic2d.accelerations, cubic2d.interpolate,
                       particle_mesh.gather_gradient, particle_mesh.second_z,
                       cubic2d.gather, cubic2d.deposit_mass_theta, cubic2d.CellRuns),

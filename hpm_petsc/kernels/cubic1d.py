@@ -22,40 +22,18 @@ from .particle_mesh import _particle_stencil, _wants_kick
 
 @numba.njit(cache=True, fastmath=FAST)
 def deposit(X, q, lo, inv_h, order, nnodes, periodic, gs, gm, out):
-    """out[i] += Σ_k q_k ψ_i(X_k) (cubic, d = 1)."""
-    e = np.zeros(0)
-    return deposit_heated(X, q, e, 1.0, e, e, e, 0.0, lo, inv_h, order, nnodes, periodic, gs,
-                          gm, out, e)
-
-
-@numba.njit(cache=True, fastmath=FAST)
-def deposit_heated(X, mass, theta, scale, G, pi_now, pi_prev, amp, lo, inv_h, order, nnodes,
-                   periodic, gs, gm, out, q):
-    """cubic2d.deposit_heated in d = 1: with G of 2n entries the midpoint heating's θ update
-    (P = 1.5 π_now − 0.5 π_prev, θ_k += amp (G_k − G_{n+k})/P, π_prev ← π_now), then
-    out[i] += Σ_k (m_k θ_k)·scale ψ_i(X_k); θ empty: the deposit of m itself.  −1 or the first
-    bad particle (P ≤ 0: nothing written; off the local grid: θ updated, nothing deposited)."""
+    """out[i] += Σ_k q_k ψ_i(X_k) (cubic, d = 1).  The midpoint heating's deposit_heated is
+    this composed with heat_update (kernels/__init__.py): in d = 1 the second pass over θ is
+    cheap, and it keeps one copy of the θ update."""
     n = X.shape[0]
     _check_size(out, gm)
-    by_theta = theta.shape[0] == n
-    heat = by_theta and G.shape[0] == 2 * n and pi_now.shape[0] == n and pi_prev.shape[0] == n
     az, bz = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
     oz = 1 + gs[0]
     w = np.zeros((3, 4))
     dw = np.zeros((3, 4))
     loc = np.zeros((3, 4), dtype=np.int64)
     for k in range(n):
-        qk = mass[k]
-        if by_theta:
-            th = theta[k]
-            if heat:
-                p = 1.5 * pi_now[k] - 0.5 * pi_prev[k]
-                if not p > 0.0:
-                    return k
-                th += amp * (G[k] - G[n + k]) / p
-                theta[k] = th
-                pi_prev[k] = pi_now[k]
-            qk = qk * th * scale
+        qk = q[k]
         s = (X[k, 0] - lo[0]) * inv_h[0]
         if s >= az and s < bz:
             z0, z1, z2, z3 = _w(s - np.floor(s))
@@ -126,27 +104,11 @@ def accelerations(X, field, theta, g, lo, inv_h, order, nnodes, periodic, gs, gm
                                np.zeros(0, dtype=np.int64))
 
 
-@numba.njit(cache=True, fastmath=FAST)
+@numba.njit(cache=True)
 def interpolate(X, field, lo, inv_h, order, nnodes, periodic, gs, gm, val):
-    """val[k] = Σ_i field_i ψ_i(X_k) (cubic, d = 1)."""
+    """val[k] = Σ_i field_i ψ_i(X_k) (cubic, d = 1): accelerations_value's values (the
+    derivative sums it forms too cost ~4 flops a particle; not a hot path)."""
     n = X.shape[0]
-    _check_size(field, gm)
-    az, bz = _fast_range(nnodes[0], periodic[0], gs[0], gm[0])
-    oz = 1 + gs[0]
-    w = np.zeros((3, 4))
-    dw = np.zeros((3, 4))
-    loc = np.zeros((3, 4), dtype=np.int64)
-    for k in range(n):
-        s = (X[k, 0] - lo[0]) * inv_h[0]
-        v = 0.0
-        if s >= az and s < bz:
-            z0, z1, z2, z3 = _w(s - np.floor(s))
-            r = _first(s, oz)
-            v = field[r] * z0 + field[r + U(1)] * z1 + field[r + U(2)] * z2 + field[r + U(3)] * z3
-        else:
-            if not _particle_stencil(X[k], 1, lo, inv_h, 3, nnodes, periodic, gs, gm, w, dw, loc):
-                return k
-            for a in range(4):
-                v += field[loc[0, a]] * w[0, a]
-        val[k] = v
-    return -1
+    return accelerations_value(X, field, np.zeros(n), 0.0, lo, inv_h, order, nnodes, periodic,
+                               gs, gm, np.empty((n, 1)), val, np.zeros((0, 1)), 0.0,
+                               np.zeros(0, dtype=np.int64))
